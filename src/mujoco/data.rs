@@ -1,0 +1,235 @@
+//! One environment's simulation state (MuJoCo's mjData) and the reads the layers above need.
+
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+use super::error::{MujocoError, PhysicsWarning, WarningKind, Warnings};
+use super::ffi;
+use super::model::{Model, ObjKind};
+
+/// One contact between two geoms, in world coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    pub geom1: usize,
+    pub geom2: usize,
+    pub body1: usize,
+    pub body2: usize,
+    /// Midpoint between the two surfaces.
+    pub position: Vector3<f64>,
+    /// Unit normal, pointing from geom1 towards geom2.
+    pub normal: Vector3<f64>,
+    /// Signed distance between the surfaces: negative means they penetrate.
+    pub distance: f64,
+    /// Force that geom1 exerts on geom2 (normal and friction), in the world frame, in newtons.
+    pub force: Vector3<f64>,
+}
+
+/// The state of one simulated environment. Owns its mjData; shares its [`Model`].
+pub struct Data {
+    model: Arc<Model>,
+    raw: *mut ffi::mjData,
+}
+
+// SAFETY: an mjData is only touched through &mut self (or &self for reads), so moving it to
+// another thread is safe; it is not Sync because MuJoCo calls take it mutably.
+unsafe impl Send for Data {}
+
+impl Data {
+    pub fn new(model: &Arc<Model>) -> Result<Data, MujocoError> {
+        let mut raw = std::ptr::null_mut();
+        // SAFETY: valid model; the guard reports allocation failures as errors.
+        if unsafe { ffi::m3_make_data(model.as_ptr(), &mut raw) } != 0 || raw.is_null() {
+            return Err(MujocoError::engine("mj_makeData"));
+        }
+        let mut data = Data { model: Arc::clone(model), raw };
+        // mj_makeData leaves the derived quantities (poses) unset: compute them once.
+        data.forward()?;
+        Ok(data)
+    }
+
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    fn d(&self) -> &ffi::mjData {
+        // SAFETY: raw is valid for self's life.
+        unsafe { &*self.raw }
+    }
+
+    fn d_mut(&mut self) -> &mut ffi::mjData {
+        // SAFETY: raw is valid for self's life and uniquely borrowed here.
+        unsafe { &mut *self.raw }
+    }
+
+    pub fn as_ptr(&self) -> *const ffi::mjData {
+        self.raw
+    }
+
+    pub fn as_mut_ptr(&mut self) -> *mut ffi::mjData {
+        self.raw
+    }
+
+    /// Advances the simulation by one timestep. A MuJoCo error (say, its scratch stack
+    /// overflowed) resets this Data and comes back as an error; physics warnings (NaN, a
+    /// diverging simulation) come back as values.
+    pub fn step(&mut self) -> Result<Warnings, MujocoError> {
+        self.guarded("mj_step", ffi::m3_step)
+    }
+
+    /// Computes positions, velocities-dependent quantities and contacts without advancing time.
+    pub fn forward(&mut self) -> Result<Warnings, MujocoError> {
+        self.guarded("mj_forward", ffi::m3_forward)
+    }
+
+    fn guarded(
+        &mut self,
+        call: &'static str,
+        f: unsafe extern "C" fn(*const ffi::mjModel, *mut ffi::mjData) -> i32,
+    ) -> Result<Warnings, MujocoError> {
+        let before = self.d().warning;
+        // SAFETY: model and data are valid and belong together.
+        if unsafe { f(self.model.as_ptr(), self.raw) } != 0 {
+            let error = MujocoError::engine(call);
+            self.reset();
+            return Err(error);
+        }
+        let after = &self.d().warning;
+        let raised = WarningKind::ALL
+            .iter()
+            .zip(before.iter().zip(after.iter()))
+            .filter_map(|(&kind, (b, a))| {
+                // MuJoCo's reset clears the counters, so a drop means a reset followed by new ones.
+                let times = if a.number >= b.number { a.number - b.number } else { a.number };
+                (times > 0).then_some(PhysicsWarning { kind, info: a.lastinfo, times: times as u32 })
+            })
+            .collect();
+        Ok(Warnings(raised))
+    }
+
+    /// Resets the state to the model's reference configuration (qpos0, zero velocity, time 0)
+    /// and recomputes the derived quantities.
+    pub fn reset(&mut self) {
+        // SAFETY: model and data are valid; resetting cannot fail for a data made by this model.
+        unsafe { ffi::m3_reset_data(self.model.as_ptr(), self.raw) };
+        // forward after reset on a model that just compiled and stepped cannot raise.
+        let _ = self.forward();
+    }
+
+    pub fn time(&self) -> f64 {
+        self.d().time
+    }
+
+    pub fn qpos(&self) -> &[f64] {
+        // SAFETY: qpos has nq entries.
+        unsafe { std::slice::from_raw_parts(self.d().qpos, self.model.nq()) }
+    }
+    pub fn qpos_mut(&mut self) -> &mut [f64] {
+        let n = self.model.nq();
+        // SAFETY: qpos has nq entries, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.d_mut().qpos, n) }
+    }
+    pub fn qvel(&self) -> &[f64] {
+        // SAFETY: qvel has nv entries.
+        unsafe { std::slice::from_raw_parts(self.d().qvel, self.model.nv()) }
+    }
+    pub fn qvel_mut(&mut self) -> &mut [f64] {
+        let n = self.model.nv();
+        // SAFETY: qvel has nv entries, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.d_mut().qvel, n) }
+    }
+    pub fn ctrl(&self) -> &[f64] {
+        // SAFETY: ctrl has nu entries.
+        unsafe { std::slice::from_raw_parts(self.d().ctrl, self.model.nu()) }
+    }
+    pub fn ctrl_mut(&mut self) -> &mut [f64] {
+        let n = self.model.nu();
+        // SAFETY: ctrl has nu entries, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.d_mut().ctrl, n) }
+    }
+
+    /// Reads row `id` of an `n × 3`, `n × 4` or `n × 9` array of mjData.
+    fn row<const N: usize>(&self, array: *const f64, kind: ObjKind, id: usize) -> Result<[f64; N], MujocoError> {
+        self.model.check_id(kind, id)?;
+        let mut out = [0.0; N];
+        // SAFETY: id < count(kind), and the array has count(kind) rows of N.
+        out.copy_from_slice(unsafe { std::slice::from_raw_parts(array.add(id * N), N) });
+        Ok(out)
+    }
+
+    fn pose_from(&self, pos: *const f64, mat: *const f64, kind: ObjKind, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+        let p: [f64; 3] = self.row(pos, kind, id)?;
+        let m: [f64; 9] = self.row(mat, kind, id)?;
+        Ok(isometry(p, m))
+    }
+
+    /// World pose of body `id` (its frame, not its centre of mass).
+    pub fn body_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+        let d = self.d();
+        self.pose_from(d.xpos, d.xmat, ObjKind::Body, id)
+    }
+
+    pub fn geom_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+        let d = self.d();
+        self.pose_from(d.geom_xpos, d.geom_xmat, ObjKind::Geom, id)
+    }
+
+    pub fn site_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+        let d = self.d();
+        self.pose_from(d.site_xpos, d.site_xmat, ObjKind::Site, id)
+    }
+
+    /// World pose of camera `id`; the camera looks along its frame's −z with +y up.
+    pub fn camera_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+        let d = self.d();
+        self.pose_from(d.cam_xpos, d.cam_xmat, ObjKind::Camera, id)
+    }
+
+    /// Number of active contacts after the last step or forward.
+    pub fn contact_count(&self) -> usize {
+        self.d().ncon as usize
+    }
+
+    /// Contact `i` (< contact_count) with its force in the world frame.
+    pub fn contact(&self, i: usize) -> Option<Contact> {
+        if i >= self.contact_count() {
+            return None;
+        }
+        // SAFETY: i < ncon, so the contact exists in the buffer.
+        let c = unsafe { &*self.d().contact.add(i) };
+        let mut local = [0.0f64; 6];
+        // SAFETY: valid model, data and contact index; result has 6 entries.
+        unsafe { ffi::mj_contactForce(self.model.as_ptr(), self.raw, i as i32, local.as_mut_ptr()) };
+        // The contact frame's rows are the normal and two tangents, in world coordinates.
+        let frame = Matrix3::from_row_slice(&c.frame[..9]);
+        let force = frame.transpose() * Vector3::new(local[0], local[1], local[2]);
+        let (geom1, geom2) = (c.geom1 as usize, c.geom2 as usize);
+        Some(Contact {
+            geom1,
+            geom2,
+            body1: self.model.geom_body(geom1).unwrap_or(0),
+            body2: self.model.geom_body(geom2).unwrap_or(0),
+            position: Vector3::from_column_slice(&c.pos),
+            normal: Vector3::new(c.frame[0], c.frame[1], c.frame[2]),
+            distance: c.dist,
+            force,
+        })
+    }
+
+    /// All active contacts.
+    pub fn contacts(&self) -> impl Iterator<Item = Contact> + '_ {
+        (0..self.contact_count()).filter_map(|i| self.contact(i))
+    }
+}
+
+fn isometry(p: [f64; 3], m: [f64; 9]) -> Isometry3<f64> {
+    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&m));
+    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&rotation))
+}
+
+impl Drop for Data {
+    fn drop(&mut self) {
+        // SAFETY: allocated by mj_makeData, freed once.
+        unsafe { ffi::mj_deleteData(self.raw) }
+    }
+}
