@@ -58,7 +58,7 @@ pub enum WarningKind {
     BadQvel,
     /// NaN, Inf or huge value in qacc (the simulation diverged); MuJoCo reset the state.
     BadQacc,
-    /// NaN, Inf or huge value in ctrl; MuJoCo zeroed the controls.
+    /// NaN, Inf or huge value in ctrl; MuJoCo did not apply the controls that step.
     BadCtrl,
 }
 
@@ -88,7 +88,7 @@ impl WarningKind {
             WarningKind::BadQpos => "bad qpos (state reset) at dof",
             WarningKind::BadQvel => "bad qvel (state reset) at dof",
             WarningKind::BadQacc => "bad qacc, simulation unstable (state reset) at dof",
-            WarningKind::BadCtrl => "bad ctrl (controls zeroed) at actuator",
+            WarningKind::BadCtrl => "bad ctrl (NaN, Inf or huge) at actuator",
         }
     }
 }
