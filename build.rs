@@ -19,10 +19,14 @@ fn main() {
     );
     let lib_dirs: Vec<PathBuf> = match std::env::var("MUJOCO_LIB_DIR") {
         Ok(dir) => vec![dir.into()],
-        Err(_) => ["/usr/lib/x86_64-linux-gnu", "/usr/lib/aarch64-linux-gnu", "/usr/lib"]
-            .iter()
-            .map(PathBuf::from)
-            .collect(),
+        Err(_) => [
+            "/usr/lib/x86_64-linux-gnu",
+            "/usr/lib/aarch64-linux-gnu",
+            "/usr/lib",
+        ]
+        .iter()
+        .map(PathBuf::from)
+        .collect(),
     };
     println!("cargo:rerun-if-env-changed=MUJOCO_INCLUDE_DIR");
     println!("cargo:rerun-if-env-changed=MUJOCO_LIB_DIR");
@@ -65,7 +69,8 @@ fn generate_bindings(include_dir: &Path) {
     // bindgen panics when it cannot load libclang; turn that into the one-line message.
     let default_hook = std::panic::take_hook();
     std::panic::set_hook(Box::new(|_| {}));
-    let generated = std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || builder.generate()));
+    let generated =
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(move || builder.generate()));
     std::panic::set_hook(default_hook);
     let bindings = match generated {
         Ok(Ok(bindings)) => bindings,

@@ -1,1 +1,321 @@
-fn main() {}
+//! Physics step rate and render cost, measured side by side in one run (`cargo bench`).
+//!
+//! - mj_step through the wrapper (`Data::step`) against a minimal loop over the raw FFI, on the
+//!   same model, alternating in rounds so that machine noise hits both alike;
+//! - one thread against two threads (one `Data` each, one shared `Model`);
+//! - tuned depth renders at 128×128 (one and two cameras) and a 256×256 RGB render.
+//!
+//! Prints medians as a Markdown table (copy it into BENCHMARKS.md). `M3_BENCH_ROUNDS` sets the
+//! number of rounds (default 15).
+
+use std::sync::{Arc, mpsc};
+use std::time::Instant;
+
+use m3::mujoco::{Data, Model, Renderer, ffi};
+
+fn median(mut values: Vec<f64>) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    }
+}
+
+/// CPU time of the calling thread. This machine is a VM whose host takes its cores away for a
+/// fifth of the time or more (steal time); wall-clock rates swing 3× from one second to the next,
+/// while thread CPU time leaves the stolen time out.
+fn thread_cpu_seconds() -> f64 {
+    let mut t = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: a valid clock id and a valid out-pointer.
+    unsafe { libc::clock_gettime(libc::CLOCK_THREAD_CPUTIME_ID, &mut t) };
+    t.tv_sec as f64 + t.tv_nsec as f64 * 1e-9
+}
+
+/// Wall-clock and CPU seconds spent in one contender's turn.
+#[derive(Default, Clone, Copy)]
+struct Spent {
+    wall: f64,
+    /// Summed over the contender's threads.
+    cpu: f64,
+}
+
+fn timed(f: impl FnOnce()) -> Spent {
+    let (wall, cpu) = (Instant::now(), thread_cpu_seconds());
+    f();
+    Spent {
+        wall: wall.elapsed().as_secs_f64(),
+        cpu: thread_cpu_seconds() - cpu,
+    }
+}
+
+/// `steps` raw mj_step calls: the minimal loop the wrapper is measured against.
+fn direct(model: &Model, raw: *mut ffi::mjData, steps: usize) -> Spent {
+    timed(|| {
+        for _ in 0..steps {
+            // SAFETY: raw was made by mj_makeData for this model and is used by this thread only.
+            unsafe { ffi::mj_step(model.as_ptr(), raw) };
+        }
+    })
+}
+
+fn wrapper_steps(data: &mut Data, steps: usize) {
+    for _ in 0..steps {
+        data.step().expect("benchmark scenes step cleanly");
+    }
+}
+
+/// What the main thread asks of a worker thread.
+enum Command {
+    Reset,
+    Step(usize),
+}
+
+/// Worker threads that each own one Data for the whole run, as a vector environment's threads
+/// do (spawning threads per turn would move each Data to another core's cache every time).
+struct Workers {
+    commands: Vec<mpsc::Sender<Command>>,
+    results: mpsc::Receiver<f64>,
+}
+
+impl Workers {
+    fn spawn<'scope>(
+        scope: &'scope std::thread::Scope<'scope, '_>,
+        model: &Arc<Model>,
+        threads: usize,
+    ) -> Workers {
+        let (report, results) = mpsc::channel();
+        let commands = (0..threads)
+            .map(|_| {
+                let (command, inbox) = mpsc::channel();
+                let report = report.clone();
+                let mut data = Data::new(model).unwrap();
+                scope.spawn(move || {
+                    for command in inbox {
+                        match command {
+                            Command::Reset => data.reset(),
+                            Command::Step(steps) => report
+                                .send(timed(|| wrapper_steps(&mut data, steps)).cpu)
+                                .unwrap(),
+                        }
+                    }
+                });
+                command
+            })
+            .collect();
+        Workers { commands, results }
+    }
+
+    fn reset(&self) {
+        self.commands
+            .iter()
+            .for_each(|c| c.send(Command::Reset).unwrap());
+    }
+
+    fn step(&self, steps: usize) -> Spent {
+        let start = Instant::now();
+        self.commands
+            .iter()
+            .for_each(|c| c.send(Command::Step(steps)).unwrap());
+        let cpu = (0..self.commands.len())
+            .map(|_| self.results.recv().unwrap())
+            .sum();
+        Spent {
+            wall: start.elapsed().as_secs_f64(),
+            cpu,
+        }
+    }
+}
+
+/// Steps per second, medians over rounds, by wall clock and by CPU time.
+struct Rates {
+    wall: f64,
+    cpu: f64,
+}
+
+struct PhysicsResult {
+    direct: Rates,
+    wrapper: Rates,
+    /// Aggregate of both threads: by wall clock, total steps over elapsed time; by CPU time, the
+    /// sum of each thread's own rate.
+    two_threads: Rates,
+}
+
+/// Each round steps every contender `chunks × chunk` steps from the reset state, taking turns
+/// chunk by chunk (in alternating order), so that the machine's slow moments hit all alike.
+fn bench_physics(path: &str, chunk: usize, chunks: usize, rounds: usize) -> PhysicsResult {
+    let model = Arc::new(Model::from_xml_file(path).unwrap());
+    let mut single = Data::new(&model).unwrap();
+    // SAFETY: freed below; used by this thread only.
+    let raw = unsafe { ffi::mj_makeData(model.as_ptr()) };
+    let mut rates: [(Vec<f64>, Vec<f64>); 3] = Default::default();
+    std::thread::scope(|scope| {
+        let pair = Workers::spawn(scope, &model, 2);
+        for _ in 0..rounds {
+            // SAFETY: raw belongs to model.
+            unsafe { ffi::mj_resetData(model.as_ptr(), raw) };
+            single.reset();
+            pair.reset();
+            let mut spent = [Spent::default(); 3];
+            for c in 0..chunks {
+                for k in 0..3 {
+                    let k = if c % 2 == 0 { k } else { 2 - k };
+                    let s = match k {
+                        0 => direct(&model, raw, chunk),
+                        1 => timed(|| wrapper_steps(&mut single, chunk)),
+                        _ => pair.step(chunk),
+                    };
+                    spent[k].wall += s.wall;
+                    spent[k].cpu += s.cpu;
+                }
+            }
+            let steps = (chunk * chunks) as f64;
+            for (k, threads) in [1.0, 1.0, 2.0].into_iter().enumerate() {
+                rates[k].0.push(threads * steps / spent[k].wall);
+                // Each thread ran `steps` in its share of the CPU time: threads² · steps / total.
+                rates[k].1.push(threads * threads * steps / spent[k].cpu);
+            }
+        }
+    });
+    // SAFETY: made by mj_makeData above.
+    unsafe { ffi::mj_deleteData(raw) };
+    let [d, w, t] = rates.map(|(wall, cpu)| Rates {
+        wall: median(wall),
+        cpu: median(cpu),
+    });
+    PhysicsResult {
+        direct: d,
+        wrapper: w,
+        two_threads: t,
+    }
+}
+
+/// Seconds the host took from this VM (the `steal` column of /proc/stat), summed over cores.
+fn stolen_seconds() -> f64 {
+    let stat = std::fs::read_to_string("/proc/stat").unwrap_or_default();
+    let ticks = stat
+        .lines()
+        .next()
+        .and_then(|cpu| cpu.split_whitespace().nth(8))
+        .and_then(|s| s.parse::<f64>().ok());
+    ticks.unwrap_or(0.0) / 100.0
+}
+
+/// Median milliseconds per frame of `render`, over `frames` frames after a warm-up.
+fn per_frame_ms(frames: usize, mut render: impl FnMut()) -> f64 {
+    for _ in 0..10 {
+        render();
+    }
+    let times = (0..frames)
+        .map(|_| {
+            let start = Instant::now();
+            render();
+            start.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    median(times)
+}
+
+/// `physics loop direct|wrapper SCENE STEPS`: only that loop, from the reset state, for
+/// counting instructions under valgrind (scripts/bench-overhead.sh), which the machine's noise
+/// cannot touch.
+fn run_one_loop(args: &[String]) {
+    let [kind, path, steps] = args else {
+        eprintln!("usage: physics loop direct|wrapper SCENE STEPS");
+        std::process::exit(2);
+    };
+    let steps: usize = steps.parse().expect("STEPS is a number");
+    let model = Arc::new(Model::from_xml_file(path).unwrap());
+    match kind.as_str() {
+        "direct" => {
+            // SAFETY: made, stepped and freed here, on this thread.
+            let raw = unsafe { ffi::mj_makeData(model.as_ptr()) };
+            direct(&model, raw, steps);
+            unsafe { ffi::mj_deleteData(raw) };
+        }
+        "wrapper" => {
+            let mut data = Data::new(&model).unwrap();
+            data.reset();
+            wrapper_steps(&mut data, steps);
+        }
+        other => panic!("unknown loop {other}"),
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.first().map(String::as_str) == Some("loop") {
+        return run_one_loop(&args[1..]);
+    }
+    // `cargo bench` passes --bench; a filter argument is not supported and ignored.
+    let rounds = std::env::var("M3_BENCH_ROUNDS")
+        .ok()
+        .and_then(|r| r.parse().ok())
+        .unwrap_or(15);
+    println!(
+        "MuJoCo {} , {rounds} rounds, medians\n",
+        m3::mujoco::version()
+    );
+    println!(
+        "| scene | nv | clock | direct mj_step, 1 thread (steps/s) | wrapper, 1 thread | wrapper / direct | wrapper, 2 threads | 2 threads / 1 |"
+    );
+    println!("|---|---|---|---|---|---|---|---|");
+    let (wall, stolen) = (Instant::now(), stolen_seconds());
+    for (path, chunk) in [("mjcf/arm.xml", 1_000), ("mjcf/clutter.xml", 100)] {
+        let nv = Model::from_xml_file(path).unwrap().nv();
+        let r = bench_physics(path, chunk, 10, rounds);
+        for (clock, pick) in [
+            ("wall", (|r: &Rates| r.wall) as fn(&Rates) -> f64),
+            ("cpu", |r: &Rates| r.cpu),
+        ] {
+            let (d, w, t) = (pick(&r.direct), pick(&r.wrapper), pick(&r.two_threads));
+            println!(
+                "| {path} | {nv} | {clock} | {d:.0} | {w:.0} | {:.3} | {t:.0} | {:.2} |",
+                w / d,
+                t / w
+            );
+        }
+    }
+    let stolen = (stolen_seconds() - stolen) / (2.0 * wall.elapsed().as_secs_f64());
+    println!(
+        "\nThe host took {:.0}% of this VM's core time during the physics runs (steal).",
+        stolen * 100.0
+    );
+
+    let model = Arc::new(Model::from_xml_file("mjcf/clutter.xml").unwrap());
+    let mut data = Data::new(&model).unwrap();
+    let mut renderer = Renderer::new(&model).unwrap();
+    let head = model.camera_id("head_depth").unwrap();
+    let arm = model.camera_id("arm_camera").unwrap();
+    let overview = model.camera_id("overview").unwrap();
+    let mut depth = vec![0.0f32; 128 * 128];
+    let frames = 20 * rounds;
+    let one = per_frame_ms(frames, || {
+        renderer
+            .depth_into(&mut data, head, 128, 128, &mut depth)
+            .unwrap()
+    });
+    let two = per_frame_ms(frames, || {
+        renderer
+            .depth_into(&mut data, head, 128, 128, &mut depth)
+            .unwrap();
+        renderer
+            .depth_into(&mut data, arm, 128, 128, &mut depth)
+            .unwrap();
+    });
+    let rgb = per_frame_ms(frames, || {
+        renderer.rgb(&mut data, overview, 256, 256).unwrap();
+    });
+    println!(
+        "\n| render ({}, mjcf/clutter.xml) | ms per frame |",
+        renderer.backend().name()
+    );
+    println!("|---|---|");
+    println!("| depth 128×128, 1 camera | {one:.2} |");
+    println!("| depth 128×128, 2 cameras | {two:.2} |");
+    println!("| RGB 256×256 | {rgb:.2} |");
+}

@@ -8,7 +8,10 @@ use crate::mujoco::DepthImage;
 #[derive(Debug, thiserror::Error)]
 pub enum IoError {
     #[error("cannot write {path}: {source}")]
-    Write { path: PathBuf, source: std::io::Error },
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
     #[error("cannot encode {path}: {message}")]
     Encode { path: PathBuf, message: String },
 }
@@ -16,11 +19,23 @@ pub enum IoError {
 /// Writes `bytes` to `path` so that readers see either the old file or the whole new one: the
 /// bytes go to a temporary file in the same directory, are synced, then renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
-    let fail = |source| IoError::Write { path: path.to_path_buf(), source };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let fail = |source| IoError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(fail)?;
-    let file_name = path.file_name().ok_or_else(|| fail(std::io::Error::other("path has no file name")))?;
-    let temporary = dir.join(format!(".{}.tmp{}", file_name.to_string_lossy(), std::process::id()));
+    let file_name = path
+        .file_name()
+        .ok_or_else(|| fail(std::io::Error::other("path has no file name")))?;
+    let temporary = dir.join(format!(
+        ".{}.tmp{}",
+        file_name.to_string_lossy(),
+        std::process::id()
+    ));
     let written = (|| {
         let mut file = std::fs::File::create(&temporary)?;
         file.write_all(bytes)?;
@@ -33,16 +48,37 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), IoError> {
     written.map_err(fail)
 }
 
-fn encode_png(path: &Path, width: u32, height: u32, pixels: &[u8], color: image::ExtendedColorType) -> Result<(), IoError> {
+fn encode_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    pixels: &[u8],
+    color: image::ExtendedColorType,
+) -> Result<(), IoError> {
     let mut bytes = Vec::new();
-    image::ImageEncoder::write_image(image::codecs::png::PngEncoder::new(&mut bytes), pixels, width, height, color)
-        .map_err(|e| IoError::Encode { path: path.to_path_buf(), message: e.to_string() })?;
+    image::ImageEncoder::write_image(
+        image::codecs::png::PngEncoder::new(&mut bytes),
+        pixels,
+        width,
+        height,
+        color,
+    )
+    .map_err(|e| IoError::Encode {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })?;
     write_atomic(path, &bytes)
 }
 
 /// An RGB image as PNG.
 pub fn save_rgb_png(path: &Path, image: &image::RgbImage) -> Result<(), IoError> {
-    encode_png(path, image.width(), image.height(), image.as_raw(), image::ExtendedColorType::Rgb8)
+    encode_png(
+        path,
+        image.width(),
+        image.height(),
+        image.as_raw(),
+        image::ExtendedColorType::Rgb8,
+    )
 }
 
 /// A depth image as a 16-bit grayscale PNG in millimetres (saturating at 65.535 m), the
@@ -53,7 +89,13 @@ pub fn save_depth_png_millimetres(path: &Path, depth: &DepthImage) -> Result<(),
         let millimetres = (m * 1000.0).round().clamp(0.0, u16::MAX as f32) as u16;
         bytes.extend_from_slice(&millimetres.to_be_bytes());
     }
-    encode_png(path, depth.width as u32, depth.height as u32, &bytes, image::ExtendedColorType::L16)
+    encode_png(
+        path,
+        depth.width as u32,
+        depth.height as u32,
+        &bytes,
+        image::ExtendedColorType::L16,
+    )
 }
 
 /// A depth image as a NumPy `.npy` array (float32, shape height × width, metres), loadable with

@@ -21,29 +21,55 @@ fn loads_the_arm_scene_with_the_expected_sizes() {
 
 #[test]
 fn bad_inputs_give_clear_errors_and_the_process_goes_on() {
-    let malformed = Model::from_xml_string("<mujoco><worldbody><body><geom type='box'/></worldbody></mujoco>").unwrap_err();
+    let malformed =
+        Model::from_xml_string("<mujoco><worldbody><body><geom type='box'/></worldbody></mujoco>")
+            .unwrap_err();
     let text = malformed.to_string();
-    assert!(text.starts_with("cannot load MuJoCo model <xml string>: "), "{text}");
-    assert!(text.to_lowercase().contains("error"), "MuJoCo's own text is kept: {text}");
+    assert!(
+        text.starts_with("cannot load MuJoCo model <xml string>: "),
+        "{text}"
+    );
+    assert!(
+        text.to_lowercase().contains("error"),
+        "MuJoCo's own text is kept: {text}"
+    );
     assert!(!text.contains('\n'), "one line: {text}");
 
     let dir = std::env::temp_dir().join(format!("m3-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bad_file = dir.join("bad.xml");
-    std::fs::write(&bad_file, "<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody></mujoco>").unwrap();
+    std::fs::write(
+        &bad_file,
+        "<mujoco><worldbody><geom type='sphere' size='-1'/></worldbody></mujoco>",
+    )
+    .unwrap();
     let text = Model::from_xml_file(&bad_file).unwrap_err().to_string();
-    assert!(text.contains(&bad_file.display().to_string()), "names the file: {text}");
+    assert!(
+        text.contains(&bad_file.display().to_string()),
+        "names the file: {text}"
+    );
     assert!(text.contains("size"), "says what is wrong: {text}");
 
-    let text = Model::from_xml_file(dir.join("missing.xml")).unwrap_err().to_string();
-    assert!(text.contains("missing.xml") && text.ends_with("no such file"), "{text}");
+    let text = Model::from_xml_file(dir.join("missing.xml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.contains("missing.xml") && text.ends_with("no such file"),
+        "{text}"
+    );
 
     let model = arm();
     let text = model.body_id("no_such_body").unwrap_err().to_string();
-    assert_eq!(text, "model mjcf/arm.xml has no body named \"no_such_body\"");
+    assert_eq!(
+        text,
+        "model mjcf/arm.xml has no body named \"no_such_body\""
+    );
     let text = model.camera_id("").unwrap_err().to_string();
     assert!(text.contains("no camera named"), "{text}");
-    assert!(matches!(Data::new(&model).unwrap().body_pose(10_000), Err(MujocoError::BadId { .. })));
+    assert!(matches!(
+        Data::new(&model).unwrap().body_pose(10_000),
+        Err(MujocoError::BadId { .. })
+    ));
 
     // The process goes on: a good model still loads and steps.
     let mut data = Data::new(&model).unwrap();
@@ -55,10 +81,12 @@ fn bad_inputs_give_clear_errors_and_the_process_goes_on() {
 fn a_mujoco_error_inside_a_step_is_an_error_value_and_the_data_is_reset() {
     // A scratch stack big enough to compile the cluttered scene (76 contacts) but not to step it
     // once all 30 objects are piled into one spot (about 750 contacts): mju_error mid-step.
-    let xml = std::fs::read_to_string("mjcf/clutter.xml").unwrap().replace(
-        "<option timestep",
-        "<size nstack=\"185000\" nconmax=\"2000\" njmax=\"8000\"/>\n  <option timestep",
-    );
+    let xml = std::fs::read_to_string("mjcf/clutter.xml")
+        .unwrap()
+        .replace(
+            "<option timestep",
+            "<size nstack=\"185000\" nconmax=\"2000\" njmax=\"8000\"/>\n  <option timestep",
+        );
     let model = Arc::new(Model::from_xml_string(&xml.replace("parts/", "mjcf/parts/")).unwrap());
     let mut data = Data::new(&model).unwrap();
     let nq = model.nq();
@@ -80,7 +108,10 @@ fn nan_inputs_come_back_as_warnings() {
     data.ctrl_mut()[2] = f64::NAN;
     let warnings = data.step().unwrap();
     assert!(warnings.contains(WarningKind::BadCtrl), "{warnings}");
-    assert_eq!(warnings.to_string(), "bad ctrl (NaN, Inf or huge) at actuator 2");
+    assert_eq!(
+        warnings.to_string(),
+        "bad ctrl (NaN, Inf or huge) at actuator 2"
+    );
     data.ctrl_mut()[2] = 0.0;
     assert!(data.step().unwrap().is_empty());
 
@@ -89,7 +120,10 @@ fn nan_inputs_come_back_as_warnings() {
     assert!(warnings.contains(WarningKind::BadQvel), "{warnings}");
     assert!(warnings.reset_the_state());
     assert!(data.qvel().iter().all(|v| v.is_finite()));
-    assert!(data.step().unwrap().is_empty(), "the reset state steps cleanly");
+    assert!(
+        data.step().unwrap().is_empty(),
+        "the reset state steps cleanly"
+    );
 }
 
 #[test]
@@ -101,17 +135,34 @@ fn a_resting_box_is_held_up_by_its_weight_in_contact_force() {
     }
     let box_body = model.body_id("box").unwrap();
     let pose = data.body_pose(box_body).unwrap();
-    assert!((pose.translation.vector - nalgebra::Vector3::new(0.7, 0.0, 0.05)).norm() < 0.005, "{pose}");
+    assert!(
+        (pose.translation.vector - nalgebra::Vector3::new(0.7, 0.0, 0.05)).norm() < 0.005,
+        "{pose}"
+    );
     let floor = model.geom_id("floor").unwrap();
     let mut upward = 0.0;
-    for contact in data.contacts().filter(|c| c.body2 == box_body || c.body1 == box_body) {
-        assert!(contact.distance > -0.005, "penetration {}", contact.distance);
-        let on_box = if contact.body2 == box_body { contact.force } else { -contact.force };
+    for contact in data
+        .contacts()
+        .filter(|c| c.body2 == box_body || c.body1 == box_body)
+    {
+        assert!(
+            contact.distance > -0.005,
+            "penetration {}",
+            contact.distance
+        );
+        let on_box = if contact.body2 == box_body {
+            contact.force
+        } else {
+            -contact.force
+        };
         assert!(contact.geom1 == floor || contact.geom2 == floor);
         upward += on_box.z;
     }
     let weight = 0.3 * 9.81;
-    assert!((upward - weight).abs() < 0.02 * weight, "contact force {upward} N vs weight {weight} N");
+    assert!(
+        (upward - weight).abs() < 0.02 * weight,
+        "contact force {upward} N vs weight {weight} N"
+    );
 }
 
 #[test]
@@ -123,7 +174,10 @@ fn reset_returns_to_the_initial_state() {
     for _ in 0..30 {
         data.step().unwrap();
     }
-    assert!(data.qpos()[0] > 0.05, "the pan joint moved towards its target");
+    assert!(
+        data.qpos()[0] > 0.05,
+        "the pan joint moved towards its target"
+    );
     data.reset();
     assert_eq!(data.qpos(), initial.as_slice());
     assert_eq!(data.time(), 0.0);
@@ -144,7 +198,9 @@ fn two_threads_stepping_one_shared_model_match_one_thread() {
     let model = Arc::new(Model::from_xml_file("mjcf/clutter.xml").unwrap());
     let alone = clutter_rollout(&model, 100);
     let together: Vec<Vec<f64>> = std::thread::scope(|s| {
-        let handles: Vec<_> = (0..2).map(|_| s.spawn(|| clutter_rollout(&model, 100))).collect();
+        let handles: Vec<_> = (0..2)
+            .map(|_| s.spawn(|| clutter_rollout(&model, 100)))
+            .collect();
         handles.into_iter().map(|h| h.join().unwrap()).collect()
     });
     for state in together {

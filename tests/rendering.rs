@@ -16,7 +16,10 @@ fn assert_all_near(depth: &DepthImage, expected: f32, tolerance: f32) {
     for y in 0..depth.height {
         for x in 0..depth.width {
             let d = depth.at(x, y);
-            assert!((d - expected).abs() <= tolerance, "pixel ({x}, {y}) reads {d} m, expected {expected} m");
+            assert!(
+                (d - expected).abs() <= tolerance,
+                "pixel ({x}, {y}) reads {d} m, expected {expected} m"
+            );
         }
     }
 }
@@ -40,12 +43,21 @@ fn any_image_size_renders_including_larger_than_the_first() {
     let down = model.camera_id("down").unwrap();
     for (w, h) in [(64, 48), (31, 77), (400, 300)] {
         let depth = renderer.depth(&mut data, down, w, h).unwrap();
-        assert_eq!((depth.width, depth.height, depth.metres.len()), (w, h, w * h));
+        assert_eq!(
+            (depth.width, depth.height, depth.metres.len()),
+            (w, h, w * h)
+        );
         assert_all_near(&depth, 1.0, 0.005);
     }
     let mut wrong_size = vec![0.0; 10];
-    let text = renderer.depth_into(&mut data, down, 4, 4, &mut wrong_size).unwrap_err().to_string();
-    assert_eq!(text, "invalid input to depth_into: buffer holds 10 values, 4×4 needs 16");
+    let text = renderer
+        .depth_into(&mut data, down, 4, 4, &mut wrong_size)
+        .unwrap_err()
+        .to_string();
+    assert_eq!(
+        text,
+        "invalid input to depth_into: buffer holds 10 values, 4×4 needs 16"
+    );
     let text = renderer.depth(&mut data, 99, 8, 8).unwrap_err().to_string();
     assert!(text.contains("no camera with id 99"), "{text}");
 }
@@ -53,16 +65,28 @@ fn any_image_size_renders_including_larger_than_the_first() {
 #[test]
 fn rows_come_out_top_down() {
     // The "down" camera's image up axis is world +y: a box placed at +y appears in the top rows.
-    let xml = std::fs::read_to_string("mjcf/depth_check.xml").unwrap().replace(
-        "<body name=\"box\" pos=\"2 0 0.1\">",
-        "<body name=\"box\" pos=\"0 0.6 0.1\">",
-    );
+    let xml = std::fs::read_to_string("mjcf/depth_check.xml")
+        .unwrap()
+        .replace(
+            "<body name=\"box\" pos=\"2 0 0.1\">",
+            "<body name=\"box\" pos=\"0 0.6 0.1\">",
+        );
     let model = Arc::new(Model::from_xml_string(&xml).unwrap());
     let mut data = Data::new(&model).unwrap();
     let mut renderer = Renderer::new(&model).unwrap();
-    let depth = renderer.depth(&mut data, model.camera_id("down").unwrap(), 64, 64).unwrap();
-    assert!((depth.at(32, 2) - 0.8).abs() < 0.005, "top row sees the box top: {}", depth.at(32, 2));
-    assert!((depth.at(32, 61) - 1.0).abs() < 0.005, "bottom row sees the floor: {}", depth.at(32, 61));
+    let depth = renderer
+        .depth(&mut data, model.camera_id("down").unwrap(), 64, 64)
+        .unwrap();
+    assert!(
+        (depth.at(32, 2) - 0.8).abs() < 0.005,
+        "top row sees the box top: {}",
+        depth.at(32, 2)
+    );
+    assert!(
+        (depth.at(32, 61) - 1.0).abs() < 0.005,
+        "bottom row sees the floor: {}",
+        depth.at(32, 61)
+    );
 }
 
 #[test]
@@ -70,10 +94,16 @@ fn rgb_shows_the_scene() {
     let model = Arc::new(Model::from_xml_file("mjcf/clutter.xml").unwrap());
     let mut data = Data::new(&model).unwrap();
     let mut renderer = Renderer::new(&model).unwrap();
-    let image = renderer.rgb(&mut data, model.camera_id("overview").unwrap(), 256, 192).unwrap();
+    let image = renderer
+        .rgb(&mut data, model.camera_id("overview").unwrap(), 256, 192)
+        .unwrap();
     assert_eq!(image.dimensions(), (256, 192));
     let distinct: std::collections::HashSet<_> = image.pixels().map(|p| p.0).collect();
-    assert!(distinct.len() > 100, "a lit, textured scene has many colours, got {}", distinct.len());
+    assert!(
+        distinct.len() > 100,
+        "a lit, textured scene has many colours, got {}",
+        distinct.len()
+    );
 }
 
 fn clutter_depth(model: &Arc<Model>) -> Vec<f32> {
@@ -108,7 +138,15 @@ fn two_threads_stepping_and_rendering_match_one_thread() {
 
 fn render_scene(backend: &str, out: &PathBuf) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_render-scene"))
-        .args(["--steps", "12", "--rgb-width", "64", "--rgb-height", "48", "--out"])
+        .args([
+            "--steps",
+            "12",
+            "--rgb-width",
+            "64",
+            "--rgb-height",
+            "48",
+            "--out",
+        ])
         .arg(out)
         .env("MUJOCO_GL", backend)
         .output()
@@ -124,11 +162,22 @@ fn osmesa_and_egl_give_the_same_depth() {
         let out = root.join(backend);
         let run = render_scene(backend, &out);
         let stdout = String::from_utf8_lossy(&run.stdout);
-        assert!(run.status.success(), "{backend}: {}", String::from_utf8_lossy(&run.stderr));
-        assert!(stdout.contains(&format!("rendered with {backend}")), "{stdout}");
+        assert!(
+            run.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        assert!(
+            stdout.contains(&format!("rendered with {backend}")),
+            "{stdout}"
+        );
         depth.push(std::fs::read(out.join("depth.npy")).unwrap());
     }
-    assert_eq!(depth[0].len(), 128 + 128 * 128 * 4, "npy header plus float32 pixels");
+    assert_eq!(
+        depth[0].len(),
+        128 + 128 * 128 * 4,
+        "npy header plus float32 pixels"
+    );
     assert!(depth[0] == depth[1], "OSMesa and EGL depth differ");
     std::fs::remove_dir_all(&root).unwrap();
 }
@@ -139,5 +188,8 @@ fn an_unknown_gl_backend_is_a_one_line_error() {
     let run = render_scene("glfw", &out);
     assert!(!run.status.success());
     let stderr = String::from_utf8_lossy(&run.stderr);
-    assert_eq!(stderr, "error: offscreen rendering: MUJOCO_GL=glfw is not supported headless: use osmesa or egl\n");
+    assert_eq!(
+        stderr,
+        "error: offscreen rendering: MUJOCO_GL=glfw is not supported headless: use osmesa or egl\n"
+    );
 }

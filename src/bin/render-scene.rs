@@ -57,12 +57,24 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
     save_depth_png_millimetres(&args.out.join("depth.png"), &depth)?;
     save_depth_npy(&args.out.join("depth.npy"), &depth)?;
     save_rgb_png(&args.out.join("rgb.png"), &rgb)?;
-    let (near, far) = depth.metres.iter().fold((f32::MAX, 0.0f32), |(lo, hi), &m| (lo.min(m), hi.max(m)));
+    let (near, far) = depth
+        .metres
+        .iter()
+        .fold((f32::MAX, 0.0f32), |(lo, hi), &m| (lo.min(m), hi.max(m)));
     Ok(format!(
         "{}: {} steps ({:.2} s simulated, {warnings} with warnings), {} contacts; depth {}×{} from {} ({near:.3}–{far:.3} m), rgb {}×{} from {}, rendered with {}; wrote {}/{{depth.png,depth.npy,rgb.png}}",
-        args.scene.display(), args.steps, data.time(), data.contact_count(),
-        depth.width, depth.height, args.depth_camera, args.rgb_width, args.rgb_height, args.rgb_camera,
-        renderer.backend().name(), args.out.display()
+        args.scene.display(),
+        args.steps,
+        data.time(),
+        data.contact_count(),
+        depth.width,
+        depth.height,
+        args.depth_camera,
+        args.rgb_width,
+        args.rgb_height,
+        args.rgb_camera,
+        renderer.backend().name(),
+        args.out.display()
     ))
 }
 

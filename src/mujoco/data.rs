@@ -42,7 +42,10 @@ impl Data {
         if unsafe { ffi::m3_make_data(model.as_ptr(), &mut raw) } != 0 || raw.is_null() {
             return Err(MujocoError::engine("mj_makeData"));
         }
-        let mut data = Data { model: Arc::clone(model), raw };
+        let mut data = Data {
+            model: Arc::clone(model),
+            raw,
+        };
         // mj_makeData leaves the derived quantities (poses) unset: compute them once.
         data.forward()?;
         Ok(data)
@@ -100,8 +103,16 @@ impl Data {
             .zip(before.iter().zip(after.iter()))
             .filter_map(|(&kind, (b, a))| {
                 // MuJoCo's reset clears the counters, so a drop means a reset followed by new ones.
-                let times = if a.number >= b.number { a.number - b.number } else { a.number };
-                (times > 0).then_some(PhysicsWarning { kind, info: a.lastinfo, times: times as u32 })
+                let times = if a.number >= b.number {
+                    a.number - b.number
+                } else {
+                    a.number
+                };
+                (times > 0).then_some(PhysicsWarning {
+                    kind,
+                    info: a.lastinfo,
+                    times: times as u32,
+                })
             })
             .collect();
         Ok(Warnings(raised))
@@ -149,7 +160,12 @@ impl Data {
     }
 
     /// Reads row `id` of an `n × 3`, `n × 4` or `n × 9` array of mjData.
-    fn row<const N: usize>(&self, array: *const f64, kind: ObjKind, id: usize) -> Result<[f64; N], MujocoError> {
+    fn row<const N: usize>(
+        &self,
+        array: *const f64,
+        kind: ObjKind,
+        id: usize,
+    ) -> Result<[f64; N], MujocoError> {
         self.model.check_id(kind, id)?;
         let mut out = [0.0; N];
         // SAFETY: id < count(kind), and the array has count(kind) rows of N.
@@ -157,7 +173,13 @@ impl Data {
         Ok(out)
     }
 
-    fn pose_from(&self, pos: *const f64, mat: *const f64, kind: ObjKind, id: usize) -> Result<Isometry3<f64>, MujocoError> {
+    fn pose_from(
+        &self,
+        pos: *const f64,
+        mat: *const f64,
+        kind: ObjKind,
+        id: usize,
+    ) -> Result<Isometry3<f64>, MujocoError> {
         let p: [f64; 3] = self.row(pos, kind, id)?;
         let m: [f64; 9] = self.row(mat, kind, id)?;
         Ok(isometry(p, m))
@@ -199,7 +221,9 @@ impl Data {
         let c = unsafe { &*self.d().contact.add(i) };
         let mut local = [0.0f64; 6];
         // SAFETY: valid model, data and contact index; result has 6 entries.
-        unsafe { ffi::mj_contactForce(self.model.as_ptr(), self.raw, i as i32, local.as_mut_ptr()) };
+        unsafe {
+            ffi::mj_contactForce(self.model.as_ptr(), self.raw, i as i32, local.as_mut_ptr())
+        };
         // The contact frame's rows are the normal and two tangents, in world coordinates.
         let frame = Matrix3::from_row_slice(&c.frame[..9]);
         let force = frame.transpose() * Vector3::new(local[0], local[1], local[2]);
@@ -224,7 +248,10 @@ impl Data {
 
 fn isometry(p: [f64; 3], m: [f64; 9]) -> Isometry3<f64> {
     let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_row_slice(&m));
-    Isometry3::from_parts(Translation3::new(p[0], p[1], p[2]), UnitQuaternion::from_rotation_matrix(&rotation))
+    Isometry3::from_parts(
+        Translation3::new(p[0], p[1], p[2]),
+        UnitQuaternion::from_rotation_matrix(&rotation),
+    )
 }
 
 impl Drop for Data {

@@ -10,13 +10,25 @@ use super::ffi;
 pub enum MujocoError {
     /// The model could not be loaded or compiled; `message` is MuJoCo's own text.
     #[error("cannot load MuJoCo model {source_name}: {message}")]
-    Load { source_name: String, message: String },
+    Load {
+        source_name: String,
+        message: String,
+    },
     /// A name that the model does not define.
     #[error("model {model} has no {kind} named \"{name}\"")]
-    UnknownName { model: String, kind: &'static str, name: String },
+    UnknownName {
+        model: String,
+        kind: &'static str,
+        name: String,
+    },
     /// An id outside the model's range for that kind of object.
     #[error("model {model} has no {kind} with id {id} (it has {count})")]
-    BadId { model: String, kind: &'static str, id: usize, count: usize },
+    BadId {
+        model: String,
+        kind: &'static str,
+        id: usize,
+        count: usize,
+    },
     /// MuJoCo raised a fatal error (mju_error) inside `call`; the call was abandoned.
     #[error("MuJoCo error in {call}: {message}")]
     Engine { call: &'static str, message: String },
@@ -31,14 +43,19 @@ pub enum MujocoError {
 impl MujocoError {
     /// The error MuJoCo raised in the guarded call that just returned 1 on this thread.
     pub(crate) fn engine(call: &'static str) -> Self {
-        MujocoError::Engine { call, message: last_engine_message() }
+        MujocoError::Engine {
+            call,
+            message: last_engine_message(),
+        }
     }
 }
 
 /// The text of the last error MuJoCo raised on this thread.
 pub(crate) fn last_engine_message() -> String {
     // SAFETY: guard.c keeps a NUL-terminated thread-local buffer alive for the thread's life.
-    unsafe { CStr::from_ptr(ffi::m3_last_error()) }.to_string_lossy().into_owned()
+    unsafe { CStr::from_ptr(ffi::m3_last_error()) }
+        .to_string_lossy()
+        .into_owned()
 }
 
 /// The kinds of MuJoCo's `mjtWarning`, in its order.
@@ -76,7 +93,10 @@ impl WarningKind {
 
     /// True where MuJoCo threw the state away (reset it) because it was no longer finite.
     pub fn reset_the_state(self) -> bool {
-        matches!(self, WarningKind::BadQpos | WarningKind::BadQvel | WarningKind::BadQacc)
+        matches!(
+            self,
+            WarningKind::BadQpos | WarningKind::BadQvel | WarningKind::BadQacc
+        )
     }
 
     fn describe(self) -> &'static str {

@@ -3,7 +3,12 @@
 //! Everything here is `unsafe` to call. The rest of the crate goes through [`super::Model`],
 //! [`super::Data`] and [`super::Renderer`]; benchmarks use these to measure the wrapper's cost.
 
-#![allow(non_upper_case_globals, non_camel_case_types, non_snake_case, dead_code)]
+#![allow(
+    non_upper_case_globals,
+    non_camel_case_types,
+    non_snake_case,
+    dead_code
+)]
 #![allow(clippy::all, unsafe_op_in_unsafe_fn, improper_ctypes)]
 
 include!(concat!(env!("OUT_DIR"), "/mujoco_bindings.rs"));

@@ -25,7 +25,12 @@ pub enum GlBackend {
 impl GlBackend {
     /// The backend named by `MUJOCO_GL` (as MuJoCo's Python bindings read it); OSMesa if unset.
     pub fn from_env() -> Result<GlBackend, MujocoError> {
-        match std::env::var("MUJOCO_GL").ok().as_deref().map(str::to_ascii_lowercase).as_deref() {
+        match std::env::var("MUJOCO_GL")
+            .ok()
+            .as_deref()
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             None | Some("") | Some("osmesa") => Ok(GlBackend::OsMesa),
             Some("egl") => Ok(GlBackend::Egl),
             Some(other) => Err(MujocoError::Render(format!(
@@ -68,10 +73,13 @@ type EglGetProcAddress = unsafe extern "C" fn(*const i8) -> *mut c_void;
 type EglGetPlatformDisplay = unsafe extern "C" fn(u32, *mut c_void, *const isize) -> *mut c_void;
 type EglQueryDevices = unsafe extern "C" fn(i32, *mut *mut c_void, *mut i32) -> u32;
 type EglInitialize = unsafe extern "C" fn(*mut c_void, *mut i32, *mut i32) -> u32;
-type EglChooseConfig = unsafe extern "C" fn(*mut c_void, *const i32, *mut *mut c_void, i32, *mut i32) -> u32;
+type EglChooseConfig =
+    unsafe extern "C" fn(*mut c_void, *const i32, *mut *mut c_void, i32, *mut i32) -> u32;
 type EglBindApi = unsafe extern "C" fn(u32) -> u32;
-type EglCreateContext = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
-type EglMakeCurrent = unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *mut c_void) -> u32;
+type EglCreateContext =
+    unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *const i32) -> *mut c_void;
+type EglMakeCurrent =
+    unsafe extern "C" fn(*mut c_void, *mut c_void, *mut c_void, *mut c_void) -> u32;
 type EglDestroyContext = unsafe extern "C" fn(*mut c_void, *mut c_void) -> u32;
 type EglGetError = unsafe extern "C" fn() -> i32;
 
@@ -85,6 +93,15 @@ static LOADED: OnceLock<Result<Loaded, String>> = OnceLock::new();
 
 fn loaded(wanted: GlBackend) -> Result<&'static Library, MujocoError> {
     let loaded = LOADED.get_or_init(|| {
+        // llvmpipe splits each frame over helper threads; for 128×128 frames the hand-offs cost
+        // more than they save (0.8 against 1.0 ms per depth frame here), and with one renderer
+        // per environment thread the helpers only fight them. Mesa reads this when the first
+        // context is made; a value the user set is kept.
+        if std::env::var_os("LP_NUM_THREADS").is_none() {
+            // SAFETY: runs once, before any GL library is loaded, inside the OnceLock; nothing in
+            // this crate reads the environment concurrently.
+            unsafe { std::env::set_var("LP_NUM_THREADS", "0") };
+        }
         let names: &[&str] = match wanted {
             GlBackend::OsMesa => &["libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so"],
             GlBackend::Egl => &["libEGL.so.1", "libEGL.so"],
@@ -93,7 +110,12 @@ fn loaded(wanted: GlBackend) -> Result<&'static Library, MujocoError> {
         for name in names {
             // SAFETY: loading a system GL library runs its initialisers, which is what it is for.
             match unsafe { Library::open(Some(*name), RTLD_NOW | RTLD_GLOBAL) } {
-                Ok(library) => return Ok(Loaded { backend: wanted, library }),
+                Ok(library) => {
+                    return Ok(Loaded {
+                        backend: wanted,
+                        library,
+                    });
+                }
                 Err(e) => last_error = e.to_string(),
             }
         }
@@ -101,7 +123,10 @@ fn loaded(wanted: GlBackend) -> Result<&'static Library, MujocoError> {
             GlBackend::OsMesa => "libosmesa6",
             GlBackend::Egl => "libegl1 libegl-mesa0 libgl1-mesa-dri",
         };
-        Err(format!("cannot load {} ({last_error}); install it with: apt-get install -y {package}", names[0]))
+        Err(format!(
+            "cannot load {} ({last_error}); install it with: apt-get install -y {package}",
+            names[0]
+        ))
     });
     match loaded {
         Ok(l) if l.backend == wanted => Ok(&l.library),
@@ -159,7 +184,8 @@ impl GlContext {
     }
 
     fn create_osmesa(&mut self) -> Result<(), MujocoError> {
-        let create: Symbol<OsMesaCreateContextExt> = symbol(self.library, "OSMesaCreateContextExt")?;
+        let create: Symbol<OsMesaCreateContextExt> =
+            symbol(self.library, "OSMesaCreateContextExt")?;
         // SAFETY: RGBA context, 24-bit depth, 8-bit stencil, no accumulation buffer, no sharing.
         self.context = unsafe { create(OSMESA_RGBA, 24, 8, 0, std::ptr::null_mut()) };
         if self.context.is_null() {
@@ -174,28 +200,51 @@ impl GlContext {
         let display = self.egl_display()?;
         let choose: Symbol<EglChooseConfig> = symbol(self.library, "eglChooseConfig")?;
         let attributes = [
-            EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-            EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT,
-            EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8, EGL_ALPHA_SIZE, 8,
-            EGL_DEPTH_SIZE, 24, EGL_STENCIL_SIZE, 8,
+            EGL_SURFACE_TYPE,
+            EGL_PBUFFER_BIT,
+            EGL_RENDERABLE_TYPE,
+            EGL_OPENGL_BIT,
+            EGL_RED_SIZE,
+            8,
+            EGL_GREEN_SIZE,
+            8,
+            EGL_BLUE_SIZE,
+            8,
+            EGL_ALPHA_SIZE,
+            8,
+            EGL_DEPTH_SIZE,
+            24,
+            EGL_STENCIL_SIZE,
+            8,
             EGL_NONE,
         ];
         let mut config = std::ptr::null_mut();
         let mut count = 0;
         // SAFETY: initialised display, NONE-terminated attribute list, room for one config.
-        if unsafe { choose(display, attributes.as_ptr(), &mut config, 1, &mut count) } == 0 || count < 1 {
-            return Err(MujocoError::Render(format!("eglChooseConfig found no config (error {:#x})", unsafe { get_error() })));
+        if unsafe { choose(display, attributes.as_ptr(), &mut config, 1, &mut count) } == 0
+            || count < 1
+        {
+            return Err(MujocoError::Render(format!(
+                "eglChooseConfig found no config (error {:#x})",
+                unsafe { get_error() }
+            )));
         }
         let bind: Symbol<EglBindApi> = symbol(self.library, "eglBindAPI")?;
         // SAFETY: plain EGL call.
         if unsafe { bind(EGL_OPENGL_API) } == 0 {
-            return Err(MujocoError::Render("eglBindAPI(EGL_OPENGL_API) failed".into()));
+            return Err(MujocoError::Render(
+                "eglBindAPI(EGL_OPENGL_API) failed".into(),
+            ));
         }
         let create: Symbol<EglCreateContext> = symbol(self.library, "eglCreateContext")?;
         // SAFETY: display and config from above; no share context; default attributes.
-        self.context = unsafe { create(display, config, std::ptr::null_mut(), [EGL_NONE].as_ptr()) };
+        self.context =
+            unsafe { create(display, config, std::ptr::null_mut(), [EGL_NONE].as_ptr()) };
         if self.context.is_null() {
-            return Err(MujocoError::Render(format!("eglCreateContext failed (error {:#x})", unsafe { get_error() })));
+            return Err(MujocoError::Render(format!(
+                "eglCreateContext failed (error {:#x})",
+                unsafe { get_error() }
+            )));
         }
         self.egl_display = display;
         Ok(())
@@ -204,7 +253,8 @@ impl GlContext {
     /// An initialised EGL display with no window system: Mesa's surfaceless platform where it
     /// exists, else the first EGL device that initialises (how GPU drivers offer headless EGL).
     fn egl_display(&self) -> Result<*mut c_void, MujocoError> {
-        let get_display: Symbol<EglGetPlatformDisplay> = symbol(self.library, "eglGetPlatformDisplay")?;
+        let get_display: Symbol<EglGetPlatformDisplay> =
+            symbol(self.library, "eglGetPlatformDisplay")?;
         let initialize: Symbol<EglInitialize> = symbol(self.library, "eglInitialize")?;
         let init = |display: *mut c_void| {
             let (mut major, mut minor) = (0, 0);
@@ -213,7 +263,13 @@ impl GlContext {
         };
         let no_attributes = [EGL_NONE as isize];
         // SAFETY: EGL_DEFAULT_DISPLAY (null) on the surfaceless platform.
-        let surfaceless = unsafe { get_display(EGL_PLATFORM_SURFACELESS_MESA, std::ptr::null_mut(), no_attributes.as_ptr()) };
+        let surfaceless = unsafe {
+            get_display(
+                EGL_PLATFORM_SURFACELESS_MESA,
+                std::ptr::null_mut(),
+                no_attributes.as_ptr(),
+            )
+        };
         if init(surfaceless) {
             return Ok(surfaceless);
         }
@@ -229,7 +285,9 @@ impl GlContext {
             if unsafe { query(devices.len() as i32, devices.as_mut_ptr(), &mut count) } != 0 {
                 for &device in &devices[..count.max(0) as usize] {
                     // SAFETY: a device handle from eglQueryDevicesEXT.
-                    let display = unsafe { get_display(EGL_PLATFORM_DEVICE_EXT, device, no_attributes.as_ptr()) };
+                    let display = unsafe {
+                        get_display(EGL_PLATFORM_DEVICE_EXT, device, no_attributes.as_ptr())
+                    };
                     if init(display) {
                         return Ok(display);
                     }
@@ -251,7 +309,13 @@ impl GlContext {
                 let make: Symbol<OsMesaMakeCurrent> = symbol(self.library, "OSMesaMakeCurrent")?;
                 // SAFETY: the buffer holds SIDE×SIDE RGBA bytes and lives as long as the context.
                 unsafe {
-                    make(self.context, self.osmesa_buffer.as_mut_ptr().cast(), GL_UNSIGNED_BYTE, OSMESA_BUFFER_SIDE, OSMESA_BUFFER_SIDE) != 0
+                    make(
+                        self.context,
+                        self.osmesa_buffer.as_mut_ptr().cast(),
+                        GL_UNSIGNED_BYTE,
+                        OSMESA_BUFFER_SIDE,
+                        OSMESA_BUFFER_SIDE,
+                    ) != 0
                 }
             }
             GlBackend::Egl => {
@@ -262,7 +326,10 @@ impl GlContext {
             }
         };
         if !ok {
-            return Err(MujocoError::Render(format!("cannot make the {} context current", self.backend.name())));
+            return Err(MujocoError::Render(format!(
+                "cannot make the {} context current",
+                self.backend.name()
+            )));
         }
         CURRENT.set(self.context);
         Ok(())
@@ -276,7 +343,9 @@ impl Drop for GlContext {
         }
         match self.backend {
             GlBackend::OsMesa => {
-                if let Ok(destroy) = symbol::<OsMesaDestroyContext>(self.library, "OSMesaDestroyContext") {
+                if let Ok(destroy) =
+                    symbol::<OsMesaDestroyContext>(self.library, "OSMesaDestroyContext")
+                {
                     // SAFETY: the context was made by OSMesaCreateContextExt and is destroyed once.
                     unsafe { destroy(self.context) };
                 }

@@ -72,11 +72,16 @@ impl Model {
         let path = path.as_ref();
         let source_name = path.display().to_string();
         if !path.is_file() {
-            return Err(MujocoError::Load { source_name, message: "no such file".into() });
+            return Err(MujocoError::Load {
+                source_name,
+                message: "no such file".into(),
+            });
         }
-        let c_path = CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| {
-            MujocoError::Load { source_name: source_name.clone(), message: "path holds a NUL byte".into() }
-        })?;
+        let c_path =
+            CString::new(path.as_os_str().as_encoded_bytes()).map_err(|_| MujocoError::Load {
+                source_name: source_name.clone(),
+                message: "path holds a NUL byte".into(),
+            })?;
         Self::load(&c_path, None, source_name)
     }
 
@@ -98,7 +103,10 @@ impl Model {
         unsafe {
             ffi::mj_defaultVFS(vfs.as_mut());
             if ffi::mj_makeEmptyFileVFS(vfs.as_mut(), name.as_ptr(), size) != 0 {
-                return Err(MujocoError::Load { source_name, message: "virtual file system full".into() });
+                return Err(MujocoError::Load {
+                    source_name,
+                    message: "virtual file system full".into(),
+                });
             }
             let index = ffi::mj_findFileVFS(vfs.as_ref(), name.as_ptr());
             let buffer = vfs.filedata[index as usize] as *mut u8;
@@ -110,17 +118,30 @@ impl Model {
         result
     }
 
-    fn load(path: &CStr, vfs: Option<&ffi::mjVFS>, source_name: String) -> Result<Model, MujocoError> {
+    fn load(
+        path: &CStr,
+        vfs: Option<&ffi::mjVFS>,
+        source_name: String,
+    ) -> Result<Model, MujocoError> {
         install_handlers();
         let mut error = [0 as std::os::raw::c_char; 1000];
         let mut raw: *mut ffi::mjModel = std::ptr::null_mut();
         let vfs_ptr = vfs.map_or(std::ptr::null(), |v| v as *const ffi::mjVFS);
         // SAFETY: all pointers are valid for the call; the error buffer's size is passed along.
         let failed = unsafe {
-            ffi::m3_load_xml(path.as_ptr(), vfs_ptr, error.as_mut_ptr(), error.len() as i32, &mut raw)
+            ffi::m3_load_xml(
+                path.as_ptr(),
+                vfs_ptr,
+                error.as_mut_ptr(),
+                error.len() as i32,
+                &mut raw,
+            )
         };
         if failed != 0 {
-            return Err(MujocoError::Load { source_name, message: last_engine_message() });
+            return Err(MujocoError::Load {
+                source_name,
+                message: last_engine_message(),
+            });
         }
         match NonNull::new(raw) {
             Some(raw) => Ok(Model { raw, source_name }),
@@ -128,7 +149,10 @@ impl Model {
                 // SAFETY: MuJoCo NUL-terminates the error buffer it was given.
                 let text = unsafe { CStr::from_ptr(error.as_ptr()) }.to_string_lossy();
                 let message = text.split_whitespace().collect::<Vec<_>>().join(" ");
-                Err(MujocoError::Load { source_name, message })
+                Err(MujocoError::Load {
+                    source_name,
+                    message,
+                })
             }
         }
     }
@@ -225,7 +249,12 @@ impl Model {
         if id < count {
             Ok(())
         } else {
-            Err(MujocoError::BadId { model: self.source_name.clone(), kind: kind.label(), id, count })
+            Err(MujocoError::BadId {
+                model: self.source_name.clone(),
+                kind: kind.label(),
+                id,
+                count,
+            })
         }
     }
 
@@ -286,6 +315,14 @@ impl Drop for Model {
 
 impl std::fmt::Debug for Model {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Model({}, nq {}, nv {}, nu {}, ngeom {})", self.source_name, self.nq(), self.nv(), self.nu(), self.ngeom())
+        write!(
+            f,
+            "Model({}, nq {}, nv {}, nu {}, ngeom {})",
+            self.source_name,
+            self.nq(),
+            self.nv(),
+            self.nu(),
+            self.ngeom()
+        )
     }
 }

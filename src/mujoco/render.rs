@@ -108,18 +108,32 @@ impl Renderer {
         self.gl.make_current()?;
         // mjr_makeContext sizes the offscreen buffer from the model's visual settings. The model
         // is shared and immutable, so hand MuJoCo a shallow copy of the mjModel struct (same
-        // array pointers) with the buffer size, and no multisampling, that rendering here needs.
+        // array pointers) with the settings that rendering here needs: the buffer size, no
+        // multisampling, and coarser tessellation of the built-in shapes. llvmpipe's time goes
+        // to vertices: 16 slices and 8 stacks (MuJoCo's default 28 and 16) and one quad per box
+        // face (default 4) cut a 128×128 depth frame from 2.8 to 1.0 ms here, while a cylinder
+        // of radius r is off by at most r·(1 − cos(π/16)) ≈ 2% of r.
         // SAFETY: a bitwise copy of a plain C struct; the original outlives the call and the copy
         // is never freed (it owns nothing).
         let mut settings: ffi::mjModel = unsafe { std::ptr::read(self.model.as_ptr()) };
         settings.vis.global.offwidth = w as i32;
         settings.vis.global.offheight = h as i32;
         settings.vis.quality.offsamples = 0;
+        settings.vis.quality.numslices = 16;
+        settings.vis.quality.numstacks = 8;
+        settings.vis.quality.numquads = 1;
+        // Shadows in RGB frames: a 1024² shadow map instead of 4096² (21 → 7 ms per 256² frame).
+        settings.vis.quality.shadowsize = 1024;
         // SAFETY: the context was freed-or-default; GL is current on this thread.
         unsafe {
             ffi::mjr_freeContext(self.context.as_mut());
             ffi::mjr_defaultContext(self.context.as_mut());
-            if ffi::m3_make_context(&settings, self.context.as_mut(), ffi::mjFONTSCALE_100 as i32) != 0 {
+            if ffi::m3_make_context(
+                &settings,
+                self.context.as_mut(),
+                ffi::mjFONTSCALE_100 as i32,
+            ) != 0
+            {
                 return Err(MujocoError::engine("mjr_makeContext"));
             }
         }
@@ -133,7 +147,14 @@ impl Renderer {
         Ok(())
     }
 
-    fn draw(&mut self, data: &mut Data, camera_id: usize, width: usize, height: usize, mode: Mode) -> Result<ffi::mjrRect, MujocoError> {
+    fn draw(
+        &mut self,
+        data: &mut Data,
+        camera_id: usize,
+        width: usize,
+        height: usize,
+        mode: Mode,
+    ) -> Result<ffi::mjrRect, MujocoError> {
         if !Arc::ptr_eq(data.model(), &self.model) {
             return Err(MujocoError::InvalidInput {
                 call: "render",
@@ -142,7 +163,10 @@ impl Renderer {
         }
         self.model.check_id(ObjKind::Camera, camera_id)?;
         if width == 0 || height == 0 {
-            return Err(MujocoError::InvalidInput { call: "render", message: format!("image size {width}×{height}") });
+            return Err(MujocoError::InvalidInput {
+                call: "render",
+                message: format!("image size {width}×{height}"),
+            });
         }
         self.ensure_capacity(width, height)?;
         self.gl.make_current()?;
@@ -153,35 +177,86 @@ impl Renderer {
             self.scene.flags[flag as usize] = u8::from(!depth);
         }
         // SAFETY: model, data, option, camera and scene are valid and belong together.
-        if unsafe { ffi::m3_update_scene(self.model.as_ptr(), data.as_mut_ptr(), &self.option, &mut self.camera, self.scene.as_mut()) } != 0 {
+        if unsafe {
+            ffi::m3_update_scene(
+                self.model.as_ptr(),
+                data.as_mut_ptr(),
+                &self.option,
+                &mut self.camera,
+                self.scene.as_mut(),
+            )
+        } != 0
+        {
             return Err(MujocoError::engine("mjv_updateScene"));
         }
         if depth {
             // SAFETY: the scene's first ngeom entries are initialised by mjv_updateScene.
-            let geoms = unsafe { std::slice::from_raw_parts_mut(self.scene.geoms, self.scene.ngeom as usize) };
+            let geoms = unsafe {
+                std::slice::from_raw_parts_mut(self.scene.geoms, self.scene.ngeom as usize)
+            };
             for geom in geoms {
                 geom.texid = -1;
             }
+            // Lighting does not change depth; without lights llvmpipe shades far less.
+            self.scene.nlight = 0;
         }
-        Ok(ffi::mjrRect { left: 0, bottom: 0, width: width as i32, height: height as i32 })
+        Ok(ffi::mjrRect {
+            left: 0,
+            bottom: 0,
+            width: width as i32,
+            height: height as i32,
+        })
     }
 
     /// Metric depth from camera `camera_id` at `width × height`.
-    pub fn depth(&mut self, data: &mut Data, camera_id: usize, width: usize, height: usize) -> Result<DepthImage, MujocoError> {
+    pub fn depth(
+        &mut self,
+        data: &mut Data,
+        camera_id: usize,
+        width: usize,
+        height: usize,
+    ) -> Result<DepthImage, MujocoError> {
         let mut metres = vec![0.0; width * height];
         self.depth_into(data, camera_id, width, height, &mut metres)?;
-        Ok(DepthImage { width, height, metres })
+        Ok(DepthImage {
+            width,
+            height,
+            metres,
+        })
     }
 
     /// Like [`Renderer::depth`], into a caller's buffer of `width × height` (no allocation).
-    pub fn depth_into(&mut self, data: &mut Data, camera_id: usize, width: usize, height: usize, out: &mut [f32]) -> Result<(), MujocoError> {
+    pub fn depth_into(
+        &mut self,
+        data: &mut Data,
+        camera_id: usize,
+        width: usize,
+        height: usize,
+        out: &mut [f32],
+    ) -> Result<(), MujocoError> {
         if out.len() != width * height {
-            return Err(MujocoError::InvalidInput { call: "depth_into", message: format!("buffer holds {} values, {width}×{height} needs {}", out.len(), width * height) });
+            return Err(MujocoError::InvalidInput {
+                call: "depth_into",
+                message: format!(
+                    "buffer holds {} values, {width}×{height} needs {}",
+                    out.len(),
+                    width * height
+                ),
+            });
         }
         let viewport = self.draw(data, camera_id, width, height, Mode::Depth)?;
         self.depth_buffer.resize(width * height, 0.0);
         // SAFETY: GL is current; the buffer holds width × height floats.
-        if unsafe { ffi::m3_render(viewport, self.scene.as_mut(), self.context.as_ref(), std::ptr::null_mut(), self.depth_buffer.as_mut_ptr()) } != 0 {
+        if unsafe {
+            ffi::m3_render(
+                viewport,
+                self.scene.as_mut(),
+                self.context.as_ref(),
+                std::ptr::null_mut(),
+                self.depth_buffer.as_mut_ptr(),
+            )
+        } != 0
+        {
             return Err(MujocoError::engine("mjr_render"));
         }
         // The depth buffer holds z in [0, 1] of a perspective projection between the near and
@@ -200,11 +275,26 @@ impl Renderer {
     }
 
     /// An RGB picture from camera `camera_id`, with shadows, reflections and textures.
-    pub fn rgb(&mut self, data: &mut Data, camera_id: usize, width: usize, height: usize) -> Result<RgbImage, MujocoError> {
+    pub fn rgb(
+        &mut self,
+        data: &mut Data,
+        camera_id: usize,
+        width: usize,
+        height: usize,
+    ) -> Result<RgbImage, MujocoError> {
         let viewport = self.draw(data, camera_id, width, height, Mode::Color)?;
         self.rgb_buffer.resize(width * height * 3, 0);
         // SAFETY: GL is current; the buffer holds width × height × 3 bytes.
-        if unsafe { ffi::m3_render(viewport, self.scene.as_mut(), self.context.as_ref(), self.rgb_buffer.as_mut_ptr(), std::ptr::null_mut()) } != 0 {
+        if unsafe {
+            ffi::m3_render(
+                viewport,
+                self.scene.as_mut(),
+                self.context.as_ref(),
+                self.rgb_buffer.as_mut_ptr(),
+                std::ptr::null_mut(),
+            )
+        } != 0
+        {
             return Err(MujocoError::engine("mjr_render"));
         }
         let stride = width * 3;
@@ -212,7 +302,8 @@ impl Renderer {
         for row in self.rgb_buffer.chunks_exact(stride).rev() {
             flipped.extend_from_slice(row);
         }
-        Ok(RgbImage::from_raw(width as u32, height as u32, flipped).expect("buffer sized width × height × 3"))
+        Ok(RgbImage::from_raw(width as u32, height as u32, flipped)
+            .expect("buffer sized width × height × 3"))
     }
 }
 
