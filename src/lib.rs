@@ -5,3 +5,8 @@
 
 pub mod io;
 pub mod mujoco;
+pub mod robot;
+
+/// MuJoCo's timestep: physics at 120 Hz, four substeps per 30 Hz control step (the paper's).
+pub const PHYSICS_TIMESTEP: f64 = 1.0 / 120.0;
+pub mod scene;

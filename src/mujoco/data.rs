@@ -207,6 +207,38 @@ impl Data {
         self.pose_from(d.cam_xpos, d.cam_xmat, ObjKind::Camera, id)
     }
 
+    /// Moves mocap body `body_id` (a body MuJoCo does not simulate but places where it is told,
+    /// carrying its children along). Takes effect at the next step or forward.
+    pub fn set_mocap_pose(&mut self, body_id: usize, pose: &Isometry3<f64>) -> Result<(), MujocoError> {
+        self.model.check_id(ObjKind::Body, body_id)?;
+        // SAFETY: body_mocapid has nbody entries.
+        let mocap = unsafe { *self.model.raw().body_mocapid.add(body_id) };
+        let Ok(mocap) = usize::try_from(mocap) else {
+            return Err(MujocoError::InvalidInput {
+                call: "set_mocap_pose",
+                message: format!("body {} is not a mocap body", self.model.name(ObjKind::Body, body_id).unwrap_or("?")),
+            });
+        };
+        let t = pose.translation.vector;
+        let q = pose.rotation.quaternion();
+        let d = self.d_mut();
+        // SAFETY: mocap < nmocap, and mocap_pos / mocap_quat have nmocap rows of 3 and 4.
+        unsafe {
+            std::slice::from_raw_parts_mut(d.mocap_pos.add(3 * mocap), 3).copy_from_slice(&[t.x, t.y, t.z]);
+            std::slice::from_raw_parts_mut(d.mocap_quat.add(4 * mocap), 4).copy_from_slice(&[q.w, q.i, q.j, q.k]);
+        }
+        Ok(())
+    }
+
+    /// The diagonal of the joint-space inertia matrix (one entry per dof), as of the last forward.
+    pub fn mass_matrix_diagonal(&self) -> Vec<f64> {
+        let m = self.model.raw();
+        (0..self.model.nv())
+            // SAFETY: dof_Madr has nv entries, each an index into qM (nM entries).
+            .map(|i| unsafe { *self.d().qM.add(*m.dof_Madr.add(i) as usize) })
+            .collect()
+    }
+
     /// Number of active contacts after the last step or forward.
     pub fn contact_count(&self) -> usize {
         self.d().ncon as usize

@@ -1,0 +1,214 @@
+//! The robot layer: a robot described by URDF plus a spec (`description`), turned into MJCF
+//! (`to_mjcf`), its arm PD gains tuned on MuJoCo's mass matrix, and a handle (`Robot`) that
+//! reads and drives it in a compiled scene. The base moves kinematically (`base`).
+
+pub mod base;
+mod description;
+mod to_mjcf;
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use nalgebra::{Isometry3, Vector3};
+
+pub use base::{BaseMotion, BasePose, Footprint, move_base};
+pub use description::{ArmSpec, CameraSpec, EndEffectorSpec, GripperSpec, RobotDescription, RobotSpec};
+pub use to_mjcf::{END_EFFECTOR_SITE, JointGains, ROBOT_CONAFFINITY, ROBOT_CONTYPE, RobotMjcf};
+
+use crate::mujoco::mjcf::Element;
+use crate::mujoco::{Data, Model, MujocoError};
+
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    #[error("robot spec {path}: {message}")]
+    Spec { path: PathBuf, message: String },
+    #[error("URDF {path}: {message}")]
+    Urdf { path: PathBuf, message: String },
+    #[error("URDF {urdf} has no {kind} named \"{name}\", which the robot spec uses")]
+    Missing { urdf: PathBuf, kind: &'static str, name: String },
+    #[error("robot: {0}")]
+    Invalid(String),
+    #[error("robot model: {0}")]
+    Mujoco(#[from] MujocoError),
+}
+
+/// A robot ready to be placed in scenes: its description and its tuned arm gains.
+#[derive(Debug, Clone)]
+pub struct RobotModel {
+    pub description: RobotDescription,
+    pub arm_gains: Vec<JointGains>,
+}
+
+impl RobotModel {
+    /// The Fetch (`configs/robots/fetch.toml`).
+    pub fn fetch() -> Result<RobotModel, RobotError> {
+        Self::new(RobotDescription::fetch()?)
+    }
+
+    /// Tunes the arm: each joint's PD loop gets kp = M·ω² and damping 2ζ·M·ω, where M is the
+    /// joint's inertia (the mass matrix's diagonal) at the rest pose times a margin. MuJoCo's
+    /// Euler integrator treats joint damping implicitly, so these stiff loops stay stable at
+    /// 120 Hz and, critically damped and then some, do not overshoot.
+    pub fn new(description: RobotDescription) -> Result<RobotModel, RobotError> {
+        let arm = &description.spec.arm;
+        let placeholder = vec![JointGains { kp: 1.0, damping: 1.0 }; arm.joints.len()];
+        let untuned = RobotModel { description: description.clone(), arm_gains: placeholder };
+        let model = Arc::new(Model::from_xml_string(&untuned.standalone_mjcf()?)?);
+        let robot = Robot::bind(&model, &untuned)?;
+        let mut data = Data::new(&model)?;
+        robot.reset_to_rest(&mut data)?;
+        let inertia = data.mass_matrix_diagonal();
+        let (w, zeta, margin) = (arm.bandwidth, arm.damping_ratio, arm.inertia_margin);
+        let arm_gains = robot
+            .arm_dofs
+            .iter()
+            .map(|&dof| {
+                let m = inertia[dof] * margin;
+                JointGains { kp: m * w * w, damping: 2.0 * zeta * m * w }
+            })
+            .collect();
+        Ok(RobotModel { description, arm_gains })
+    }
+
+    /// The robot's MJCF pieces with its base at `base`.
+    pub fn to_mjcf(&self, base: BasePose) -> Result<RobotMjcf, RobotError> {
+        self.description.to_mjcf(&base.to_isometry(), &self.arm_gains)
+    }
+
+    /// A model of the robot alone on a floor, at 120 Hz.
+    pub fn standalone_mjcf(&self) -> Result<String, RobotError> {
+        let pieces = self.to_mjcf(BasePose::default())?;
+        let mut actuator = Element::new("actuator");
+        pieces.actuators.into_iter().for_each(|a| actuator.push(a));
+        let root = Element::new("mujoco")
+            .attr("model", &self.description.urdf.name)
+            .child(Element::new("compiler").attr("autolimits", "true").attr("angle", "radian"))
+            .child(Element::new("option").attr("timestep", crate::PHYSICS_TIMESTEP))
+            .child(
+                Element::new("worldbody")
+                    .child(Element::new("light").attr("pos", "0 0 3").attr("dir", "0 0 -1"))
+                    .child(Element::new("geom").attr("name", "floor").attr("type", "plane").attr("size", "5 5 0.1"))
+                    .child(pieces.body),
+            )
+            .child(actuator);
+        Ok(root.to_xml())
+    }
+}
+
+/// A robot bound to a compiled model: the ids and addresses that reading and driving it need.
+#[derive(Debug, Clone)]
+pub struct Robot {
+    pub base_body: usize,
+    pub end_effector_site: usize,
+    arm_qpos: Vec<usize>,
+    arm_dofs: Vec<usize>,
+    arm_actuators: Vec<usize>,
+    arm_limits: Vec<Option<(f64, f64)>>,
+    gripper_qpos: Vec<usize>,
+    gripper_actuators: Vec<usize>,
+    rest_pose: Vec<f64>,
+    gripper_open: f64,
+}
+
+impl Robot {
+    pub fn bind(model: &Model, robot: &RobotModel) -> Result<Robot, RobotError> {
+        let spec = &robot.description.spec;
+        let joint_ids = |names: &[String]| names.iter().map(|n| model.joint_id(n)).collect::<Result<Vec<_>, _>>();
+        let arm_joints = joint_ids(&spec.arm.joints)?;
+        let gripper_joints = joint_ids(&spec.gripper.joints)?;
+        let addresses = |ids: &[usize], f: fn(&Model, usize) -> Result<usize, MujocoError>| {
+            ids.iter().map(|&id| f(model, id)).collect::<Result<Vec<_>, _>>()
+        };
+        let actuators = |names: &[String]| names.iter().map(|n| model.actuator_id(n)).collect::<Result<Vec<_>, _>>();
+        let arm_limits = spec
+            .arm
+            .joints
+            .iter()
+            .map(|name| {
+                let joint = robot.description.joint(name)?;
+                (joint.joint_type != urdf_rs::JointType::Continuous).then_some((joint.limit.lower, joint.limit.upper))
+            })
+            .collect();
+        Ok(Robot {
+            base_body: model.body_id(&spec.root_link)?,
+            end_effector_site: model.site_id(END_EFFECTOR_SITE)?,
+            arm_qpos: addresses(&arm_joints, Model::joint_qpos_address)?,
+            arm_dofs: addresses(&arm_joints, Model::joint_dof_address)?,
+            arm_actuators: actuators(&spec.arm.joints)?,
+            arm_limits,
+            gripper_qpos: addresses(&gripper_joints, Model::joint_qpos_address)?,
+            gripper_actuators: actuators(&spec.gripper.joints)?,
+            rest_pose: spec.arm.rest_pose.clone(),
+            gripper_open: spec.gripper.open,
+        })
+    }
+
+    pub fn arm_dof_count(&self) -> usize {
+        self.arm_qpos.len()
+    }
+
+    /// Puts the arm at rest (positions and PD targets), the gripper open, and recomputes poses.
+    pub fn reset_to_rest(&self, data: &mut Data) -> Result<(), MujocoError> {
+        let rest = self.rest_pose.clone();
+        self.set_arm(data, &rest);
+        for (&q, &a) in self.gripper_qpos.iter().zip(&self.gripper_actuators) {
+            data.qpos_mut()[q] = self.gripper_open;
+            data.ctrl_mut()[a] = self.gripper_open;
+        }
+        data.forward().map(|_| ())
+    }
+
+    /// Sets the arm's joint positions and PD targets to `q` with zero velocity (a teleport).
+    pub fn set_arm(&self, data: &mut Data, q: &[f64]) {
+        for (i, &value) in q.iter().enumerate().take(self.arm_qpos.len()) {
+            data.qpos_mut()[self.arm_qpos[i]] = value;
+            data.qvel_mut()[self.arm_dofs[i]] = 0.0;
+            data.ctrl_mut()[self.arm_actuators[i]] = value;
+        }
+    }
+
+    pub fn rest_pose(&self) -> &[f64] {
+        &self.rest_pose
+    }
+
+    pub fn arm_positions(&self, data: &Data) -> Vec<f64> {
+        self.arm_qpos.iter().map(|&i| data.qpos()[i]).collect()
+    }
+
+    pub fn arm_targets(&self, data: &Data) -> Vec<f64> {
+        self.arm_actuators.iter().map(|&i| data.ctrl()[i]).collect()
+    }
+
+    /// Adds `deltas` (rad) to the arm's PD targets, kept within the joint limits.
+    pub fn add_to_arm_targets(&self, data: &mut Data, deltas: &[f64]) {
+        for ((&actuator, limits), &delta) in self.arm_actuators.iter().zip(&self.arm_limits).zip(deltas) {
+            let target = data.ctrl()[actuator] + delta;
+            data.ctrl_mut()[actuator] = match limits {
+                Some((lo, hi)) => target.clamp(*lo, *hi),
+                None => target,
+            };
+        }
+    }
+
+    /// The base pose (as of the last forward or step).
+    pub fn base_pose(&self, data: &Data) -> Result<BasePose, MujocoError> {
+        Ok(BasePose::from_isometry(&data.body_pose(self.base_body)?))
+    }
+
+    /// Moves the base; poses follow at the next forward or step.
+    pub fn set_base_pose(&self, data: &mut Data, pose: BasePose) -> Result<(), MujocoError> {
+        data.set_mocap_pose(self.base_body, &pose.to_isometry())
+    }
+
+    /// The end-effector's world pose.
+    pub fn end_effector(&self, data: &Data) -> Result<Isometry3<f64>, MujocoError> {
+        data.site_pose(self.end_effector_site)
+    }
+
+    /// The end-effector's position in the base frame.
+    pub fn end_effector_in_base(&self, data: &Data) -> Result<Vector3<f64>, MujocoError> {
+        let base = data.body_pose(self.base_body)?;
+        let ee = self.end_effector(data)?;
+        Ok(base.inverse_transform_vector(&(ee.translation.vector - base.translation.vector)))
+    }
+}
