@@ -12,6 +12,8 @@ use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
 use m3::mujoco::{Data, Model, Renderer, ffi};
+use m3::robot::{Robot, RobotModel};
+use m3::scene::Apartment;
 
 fn median(mut values: Vec<f64>) -> f64 {
     values.sort_by(f64::total_cmp);
@@ -69,6 +71,9 @@ fn wrapper_steps(data: &mut Data, steps: usize) {
     }
 }
 
+/// Puts a freshly reset Data in the benchmark's starting state (the same for every contender).
+type Prepare = &'static (dyn Fn(&mut Data) + Sync);
+
 /// What the main thread asks of a worker thread.
 enum Command {
     Reset,
@@ -87,6 +92,7 @@ impl Workers {
         scope: &'scope std::thread::Scope<'scope, '_>,
         model: &Arc<Model>,
         threads: usize,
+        prepare: Prepare,
     ) -> Workers {
         let (report, results) = mpsc::channel();
         let commands = (0..threads)
@@ -97,7 +103,10 @@ impl Workers {
                 scope.spawn(move || {
                     for command in inbox {
                         match command {
-                            Command::Reset => data.reset(),
+                            Command::Reset => {
+                                data.reset();
+                                prepare(&mut data);
+                            }
                             Command::Step(steps) => report
                                 .send(timed(|| wrapper_steps(&mut data, steps)).cpu)
                                 .unwrap(),
@@ -147,14 +156,20 @@ struct PhysicsResult {
 
 /// Each round steps every contender `chunks × chunk` steps from the reset state, taking turns
 /// chunk by chunk (in alternating order), so that the machine's slow moments hit all alike.
-fn bench_physics(path: &str, chunk: usize, chunks: usize, rounds: usize) -> PhysicsResult {
-    let model = Arc::new(Model::from_xml_file(path).unwrap());
+fn bench_physics(
+    model: &Arc<Model>,
+    prepare: Prepare,
+    chunk: usize,
+    chunks: usize,
+    rounds: usize,
+) -> PhysicsResult {
+    let model = Arc::clone(model);
     let mut single = Data::new(&model).unwrap();
     // SAFETY: freed below; used by this thread only.
     let raw = unsafe { ffi::mj_makeData(model.as_ptr()) };
     let mut rates: [(Vec<f64>, Vec<f64>); 3] = Default::default();
     std::thread::scope(|scope| {
-        let pair = Workers::spawn(scope, &model, 2);
+        let pair = Workers::spawn(scope, &model, 2, prepare);
         for _ in 0..rounds {
             // SAFETY: raw belongs to model.
             unsafe { ffi::mj_resetData(model.as_ptr(), raw) };
@@ -192,6 +207,79 @@ fn bench_physics(path: &str, chunk: usize, chunks: usize, rounds: usize) -> Phys
         wrapper: w,
         two_threads: t,
     }
+}
+
+/// YCB boxes lying flat, all low enough for the drawers (half extents, m; mass, kg). Cans are
+/// left out: MuJoCo 2.2 finds one contact point between a cylinder and a box (general convex
+/// collision), so a can on a shelf rocks; the object catalog will need a steadier collision shape.
+const OBJECTS: [([f64; 3], f64); 5] = [
+    ([0.0564, 0.0449, 0.0194], 0.187), // 008 pudding box
+    ([0.0446, 0.0365, 0.0151], 0.097), // 009 gelatin box
+    ([0.0508, 0.0286, 0.0418], 0.37),  // 010 potted meat can
+    ([0.0466, 0.088, 0.0239], 0.514),  // 004 sugar box, on its side
+    ([0.082, 0.1067, 0.0359], 0.411),  // 003 cracker box, on its side
+];
+
+/// Apartment (0, 0) with the Fetch at its default start and `count` free objects laid out
+/// round-robin on the twelve receptacles.
+fn apartment_with_objects(count: usize) -> (Arc<Model>, Robot) {
+    use m3::mujoco::mjcf::{Element, numbers};
+    let apartment = Apartment::new(0, 0).unwrap();
+    let robot_model = RobotModel::fetch().unwrap();
+    let mut bodies = Vec::new();
+    let receptacles = &apartment.receptacles;
+    for i in 0..count {
+        let receptacle = &receptacles[i % receptacles.len()];
+        let slot = i / receptacles.len();
+        let (size, mass) = OBJECTS[i % OBJECTS.len()];
+        let half_height = size[2];
+        let shape = &receptacle.shape;
+        // The objects on one receptacle stand in a row along its longer side, 0.22 m apart.
+        let here = (count - i % receptacles.len()).div_ceil(receptacles.len());
+        let along = 0.22 * (slot as f64 - (here as f64 - 1.0) / 2.0);
+        let (dx, dy) = if shape.half_extents.x > shape.half_extents.y { (along, 0.0) } else { (0.0, along) };
+        let local = nalgebra::Point3::new(
+            shape.center.x + dx,
+            shape.center.y + dy,
+            shape.center.z - shape.half_extents.z + half_height + 0.002,
+        );
+        let p = receptacle.body_frame * local;
+        bodies.push(
+            Element::new("body")
+                .attr("name", format!("object{i}"))
+                .vector("pos", &[p.x, p.y, p.z])
+                .child(Element::new("freejoint"))
+                .child(
+                    Element::new("geom")
+                        .attr("type", "box")
+                        .vector("size", &size)
+                        .attr("mass", numbers(&[mass]))
+                        .attr("rgba", "0.8 0.3 0.2 1"),
+                ),
+        );
+    }
+    let xml = apartment
+        .mjcf(&robot_model, apartment.default_robot_start(), bodies)
+        .unwrap();
+    let model = Arc::new(Model::from_xml_string(&xml).unwrap());
+    let robot = Robot::bind(&model, &robot_model).unwrap();
+    (model, robot)
+}
+
+/// How far (m) the furthest-moving body travels in `steps` steps from the rest state: a check
+/// that the benchmark's objects rest stably rather than fall or explode.
+fn largest_drift(model: &Arc<Model>, robot: &Robot, steps: usize) -> f64 {
+    let mut data = Data::new(model).unwrap();
+    robot.reset_to_rest(&mut data).unwrap();
+    let start: Vec<_> = (0..model.nbody())
+        .map(|b| data.body_pose(b).unwrap().translation.vector)
+        .collect();
+    for _ in 0..steps {
+        data.step().unwrap();
+    }
+    (0..model.nbody())
+        .map(|b| (data.body_pose(b).unwrap().translation.vector - start[b]).norm())
+        .fold(0.0, f64::max)
 }
 
 /// Seconds the host took from this VM (the `steal` column of /proc/stat), summed over cores.
@@ -266,8 +354,9 @@ fn main() {
     println!("|---|---|---|---|---|---|---|---|");
     let (wall, stolen) = (Instant::now(), stolen_seconds());
     for (path, chunk) in [("mjcf/arm.xml", 1_000), ("mjcf/clutter.xml", 100)] {
-        let nv = Model::from_xml_file(path).unwrap().nv();
-        let r = bench_physics(path, chunk, 10, rounds);
+        let model = Arc::new(Model::from_xml_file(path).unwrap());
+        let nv = model.nv();
+        let r = bench_physics(&model, &|_| {}, chunk, 10, rounds);
         for (clock, pick) in [
             ("wall", (|r: &Rates| r.wall) as fn(&Rates) -> f64),
             ("cpu", |r: &Rates| r.cpu),
@@ -280,7 +369,29 @@ fn main() {
             );
         }
     }
+    let (model, robot) = apartment_with_objects(25);
+    let robot: &'static Robot = Box::leak(Box::new(robot));
+    let prepare: Prepare = Box::leak(Box::new(|data: &mut Data| {
+        robot.reset_to_rest(data).unwrap()
+    }));
+    let r = bench_physics(&model, prepare, 100, 10, rounds);
+    let settled = largest_drift(&model, robot, 240);
+    for (clock, pick) in [
+        ("wall", (|r: &Rates| r.wall) as fn(&Rates) -> f64),
+        ("cpu", |r: &Rates| r.cpu),
+    ] {
+        let (w, t) = (pick(&r.wrapper), pick(&r.two_threads));
+        println!(
+            "| apartment (0, 0) + Fetch + 25 objects | {} | {clock} | — | {w:.0} | — | {t:.0} | {:.2} |",
+            model.nv(),
+            t / w
+        );
+    }
     let stolen = (stolen_seconds() - stolen) / (2.0 * wall.elapsed().as_secs_f64());
+    println!(
+        "\nIn the apartment, after 2 s at rest the furthest-moving body had moved {:.2} mm.",
+        settled * 1e3
+    );
     println!(
         "\nThe host took {:.0}% of this VM's core time during the physics runs (steal).",
         stolen * 100.0

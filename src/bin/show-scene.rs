@@ -12,7 +12,9 @@ use m3::robot::{Robot, RobotModel};
 use m3::scene::{Apartment, OVERVIEW_CAMERA, top_down_map};
 
 #[derive(Parser, Debug)]
-#[command(about = "Draw an apartment (macro layout 0-4, micro variation 0-20) from above and render it")]
+#[command(
+    about = "Draw an apartment (macro layout 0-4, micro variation 0-20) from above and render it"
+)]
 struct Args {
     /// Macro layout, 0–4 (4 is held out for cross-layout evaluation).
     #[arg(long = "macro", default_value_t = 0)]
@@ -50,8 +52,14 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
     }
     Ok(format!(
         "scene ({}, {}): {} pieces of furniture, {} receptacles, {} navigable cells of 5 cm; robot at ({:.2}, {:.2}); wrote {}/{stem}{{.xml,_map.png,_{OVERVIEW_CAMERA}.png,_third_person.png}}",
-        args.macro_id, args.micro_id, apartment.furniture.len(), apartment.receptacles.len(),
-        apartment.grid.navigable_count(), start.x, start.y, args.out.display()
+        args.macro_id,
+        args.micro_id,
+        apartment.furniture.len(),
+        apartment.receptacles.len(),
+        apartment.grid.navigable_count(),
+        start.x,
+        start.y,
+        args.out.display()
     ))
 }
 

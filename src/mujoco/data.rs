@@ -159,6 +159,13 @@ impl Data {
         unsafe { std::slice::from_raw_parts_mut(self.d_mut().ctrl, n) }
     }
 
+    /// Generalized forces applied by the caller (one per dof), kept across steps until changed.
+    pub fn qfrc_applied_mut(&mut self) -> &mut [f64] {
+        let n = self.model.nv();
+        // SAFETY: qfrc_applied has nv entries, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.d_mut().qfrc_applied, n) }
+    }
+
     /// Reads row `id` of an `n × 3`, `n × 4` or `n × 9` array of mjData.
     fn row<const N: usize>(
         &self,
@@ -209,14 +216,21 @@ impl Data {
 
     /// Moves mocap body `body_id` (a body MuJoCo does not simulate but places where it is told,
     /// carrying its children along). Takes effect at the next step or forward.
-    pub fn set_mocap_pose(&mut self, body_id: usize, pose: &Isometry3<f64>) -> Result<(), MujocoError> {
+    pub fn set_mocap_pose(
+        &mut self,
+        body_id: usize,
+        pose: &Isometry3<f64>,
+    ) -> Result<(), MujocoError> {
         self.model.check_id(ObjKind::Body, body_id)?;
         // SAFETY: body_mocapid has nbody entries.
         let mocap = unsafe { *self.model.raw().body_mocapid.add(body_id) };
         let Ok(mocap) = usize::try_from(mocap) else {
             return Err(MujocoError::InvalidInput {
                 call: "set_mocap_pose",
-                message: format!("body {} is not a mocap body", self.model.name(ObjKind::Body, body_id).unwrap_or("?")),
+                message: format!(
+                    "body {} is not a mocap body",
+                    self.model.name(ObjKind::Body, body_id).unwrap_or("?")
+                ),
             });
         };
         let t = pose.translation.vector;
@@ -224,8 +238,10 @@ impl Data {
         let d = self.d_mut();
         // SAFETY: mocap < nmocap, and mocap_pos / mocap_quat have nmocap rows of 3 and 4.
         unsafe {
-            std::slice::from_raw_parts_mut(d.mocap_pos.add(3 * mocap), 3).copy_from_slice(&[t.x, t.y, t.z]);
-            std::slice::from_raw_parts_mut(d.mocap_quat.add(4 * mocap), 4).copy_from_slice(&[q.w, q.i, q.j, q.k]);
+            std::slice::from_raw_parts_mut(d.mocap_pos.add(3 * mocap), 3)
+                .copy_from_slice(&[t.x, t.y, t.z]);
+            std::slice::from_raw_parts_mut(d.mocap_quat.add(4 * mocap), 4)
+                .copy_from_slice(&[q.w, q.i, q.j, q.k]);
         }
         Ok(())
     }

@@ -15,7 +15,10 @@ pub struct Element {
 
 impl Element {
     pub fn new(tag: &str) -> Element {
-        Element { tag: tag.to_string(), ..Element::default() }
+        Element {
+            tag: tag.to_string(),
+            ..Element::default()
+        }
     }
 
     /// Adds an attribute (builder style).
@@ -40,7 +43,10 @@ impl Element {
 
     /// The value of attribute `name`, if set.
     pub fn get(&self, name: &str) -> Option<&str> {
-        self.attributes.iter().find(|(n, _)| n == name).map(|(_, v)| v.as_str())
+        self.attributes
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_str())
     }
 
     /// The element and its children as indented XML.
@@ -75,21 +81,34 @@ pub fn numbers(values: &[f64]) -> String {
         .map(|v| {
             let s = format!("{v:.6}");
             let s = s.trim_end_matches('0').trim_end_matches('.');
-            if s == "-0" { "0".to_string() } else { s.to_string() }
+            if s == "-0" {
+                "0".to_string()
+            } else {
+                s.to_string()
+            }
         })
         .collect::<Vec<_>>()
         .join(" ")
 }
 
 fn escape(value: &str) -> String {
-    value.replace('&', "&amp;").replace('"', "&quot;").replace('<', "&lt;").replace('>', "&gt;")
+    value
+        .replace('&', "&amp;")
+        .replace('"', "&quot;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// MJCF `xyaxes` for a camera looking along `forward` with `up` as its picture's up direction.
 /// (A MuJoCo camera looks along its −z, where z = x × y.)
 pub fn camera_xyaxes(forward: Vector3<f64>, up: Vector3<f64>) -> Result<[f64; 6], &'static str> {
-    let f = forward.try_normalize(1e-9).ok_or("zero viewing direction")?;
-    let x = f.cross(&up).try_normalize(1e-9).ok_or("up is parallel to the viewing direction")?;
+    let f = forward
+        .try_normalize(1e-9)
+        .ok_or("zero viewing direction")?;
+    let x = f
+        .cross(&up)
+        .try_normalize(1e-9)
+        .ok_or("up is parallel to the viewing direction")?;
     let y = x.cross(&f);
     Ok([x.x, x.y, x.z, y.x, y.y, y.z])
 }
@@ -105,13 +124,23 @@ mod tests {
         let y = Vector3::new(y0, y1, y2);
         assert!((x - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
         assert!((y - Vector3::z()).norm() < 1e-12);
-        assert!((-x.cross(&y) - Vector3::x()).norm() < 1e-12, "looks along −z = forward");
+        assert!(
+            (-x.cross(&y) - Vector3::x()).norm() < 1e-12,
+            "looks along −z = forward"
+        );
         assert!(camera_xyaxes(Vector3::z(), Vector3::z()).is_err());
     }
 
     #[test]
     fn prints_escaped_compact_xml() {
-        let xml = Element::new("body").attr("name", "a\"b").vector("pos", &[1.0, -0.0, 0.1234567]).child(Element::new("geom")).to_xml();
-        assert_eq!(xml, "<body name=\"a&quot;b\" pos=\"1 0 0.123457\">\n  <geom/>\n</body>\n");
+        let xml = Element::new("body")
+            .attr("name", "a\"b")
+            .vector("pos", &[1.0, -0.0, 0.1234567])
+            .child(Element::new("geom"))
+            .to_xml();
+        assert_eq!(
+            xml,
+            "<body name=\"a&quot;b\" pos=\"1 0 0.123457\">\n  <geom/>\n</body>\n"
+        );
     }
 }

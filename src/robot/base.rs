@@ -26,7 +26,11 @@ impl BasePose {
     pub fn from_isometry(pose: &Isometry3<f64>) -> BasePose {
         let t = pose.translation.vector;
         let heading = pose.rotation * Vector3::x();
-        BasePose { x: t.x, y: t.y, yaw: heading.y.atan2(heading.x) }
+        BasePose {
+            x: t.x,
+            y: t.y,
+            yaw: heading.y.atan2(heading.x),
+        }
     }
 }
 
@@ -46,22 +50,39 @@ pub struct BaseMotion {
 /// Integrates `linear` (m/s, forward) and `angular` (rad/s) for `dt` seconds from `pose`,
 /// moving along the mean heading of the step. A round base can always turn in place, so a
 /// refused move keeps the turn.
-pub fn move_base(pose: BasePose, linear: f64, angular: f64, dt: f64, footprint: &dyn Footprint) -> BaseMotion {
+pub fn move_base(
+    pose: BasePose,
+    linear: f64,
+    angular: f64,
+    dt: f64,
+    footprint: &dyn Footprint,
+) -> BaseMotion {
     let yaw = wrap_angle(pose.yaw + angular * dt);
     let heading = pose.yaw + 0.5 * angular * dt;
     let x = pose.x + linear * dt * heading.cos();
     let y = pose.y + linear * dt * heading.sin();
     if (x, y) == (pose.x, pose.y) || footprint.is_free(x, y) {
-        BaseMotion { pose: BasePose { x, y, yaw }, blocked: false }
+        BaseMotion {
+            pose: BasePose { x, y, yaw },
+            blocked: false,
+        }
     } else {
-        BaseMotion { pose: BasePose { yaw, ..pose }, blocked: true }
+        BaseMotion {
+            pose: BasePose { yaw, ..pose },
+            blocked: true,
+        }
     }
 }
 
 /// The angle in (−π, π].
 pub fn wrap_angle(angle: f64) -> f64 {
-    let wrapped = (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
-    if wrapped == -std::f64::consts::PI { std::f64::consts::PI } else { wrapped }
+    let wrapped =
+        (angle + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+    if wrapped == -std::f64::consts::PI {
+        std::f64::consts::PI
+    } else {
+        wrapped
+    }
 }
 
 #[cfg(test)]
@@ -81,7 +102,13 @@ mod tests {
         let m = move_base(BasePose::new(0.0, 0.0, 0.0), 1.5, 0.0, 1.0 / 30.0, &Wall);
         assert!(!m.blocked);
         assert!((m.pose.x - 0.05).abs() < 1e-12 && m.pose.y == 0.0);
-        let m = move_base(BasePose::new(0.0, 0.0, std::f64::consts::FRAC_PI_2), 1.5, 0.0, 1.0 / 30.0, &Wall);
+        let m = move_base(
+            BasePose::new(0.0, 0.0, std::f64::consts::FRAC_PI_2),
+            1.5,
+            0.0,
+            1.0 / 30.0,
+            &Wall,
+        );
         assert!((m.pose.y - 0.05).abs() < 1e-12 && m.pose.x.abs() < 1e-12);
         let m = move_base(BasePose::new(0.0, 0.0, 3.1), 0.0, 3.0, 0.1, &Wall);
         assert!((m.pose.yaw - wrap_angle(3.4)).abs() < 1e-12 && m.pose.yaw < 0.0);
@@ -99,6 +126,10 @@ mod tests {
     fn isometry_round_trip() {
         let pose = BasePose::new(1.0, -2.0, 2.5);
         let back = BasePose::from_isometry(&pose.to_isometry());
-        assert!((back.x - 1.0).abs() < 1e-12 && (back.y + 2.0).abs() < 1e-12 && (back.yaw - 2.5).abs() < 1e-12);
+        assert!(
+            (back.x - 1.0).abs() < 1e-12
+                && (back.y + 2.0).abs() < 1e-12
+                && (back.yaw - 2.5).abs() < 1e-12
+        );
     }
 }

@@ -80,8 +80,10 @@ pub struct RobotDescription {
 
 impl RobotSpec {
     pub fn from_file(path: &Path) -> Result<RobotSpec, RobotError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| RobotError::Spec { path: path.to_path_buf(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(path).map_err(|e| RobotError::Spec {
+            path: path.to_path_buf(),
+            message: e.to_string(),
+        })?;
         toml::from_str(&text).map_err(|e| RobotError::Spec {
             path: path.to_path_buf(),
             message: e.message().to_string(),
@@ -101,13 +103,23 @@ impl RobotDescription {
         let urdf_path = if spec.urdf.is_file() {
             spec.urdf.clone()
         } else {
-            spec_path.parent().unwrap_or(Path::new(".")).join(&spec.urdf)
+            spec_path
+                .parent()
+                .unwrap_or(Path::new("."))
+                .join(&spec.urdf)
         };
-        let text = std::fs::read_to_string(&urdf_path)
-            .map_err(|e| RobotError::Urdf { path: urdf_path.clone(), message: e.to_string() })?;
+        let text = std::fs::read_to_string(&urdf_path).map_err(|e| RobotError::Urdf {
+            path: urdf_path.clone(),
+            message: e.to_string(),
+        })?;
         let urdf = urdf_rs::read_from_string(&text).map_err(|e| RobotError::Urdf {
             path: urdf_path.clone(),
-            message: e.to_string().lines().next().unwrap_or("unreadable").to_string(),
+            message: e
+                .to_string()
+                .lines()
+                .next()
+                .unwrap_or("unreadable")
+                .to_string(),
         })?;
         let description = RobotDescription { spec, urdf };
         description.check(&urdf_path)?;
@@ -123,12 +135,21 @@ impl RobotDescription {
             name: name.to_string(),
         };
         let spec = &self.spec;
-        for link in [&spec.root_link, &spec.end_effector.link].into_iter().chain(spec.cameras.iter().map(|c| &c.link)) {
+        for link in [&spec.root_link, &spec.end_effector.link]
+            .into_iter()
+            .chain(spec.cameras.iter().map(|c| &c.link))
+        {
             if !has_link(link) {
                 return Err(missing("link", link));
             }
         }
-        for joint in spec.arm.joints.iter().chain(&spec.gripper.joints).chain(spec.fixed_joints.keys()) {
+        for joint in spec
+            .arm
+            .joints
+            .iter()
+            .chain(&spec.gripper.joints)
+            .chain(spec.fixed_joints.keys())
+        {
             if !has_joint(joint) {
                 return Err(missing("joint", joint));
             }
@@ -142,7 +163,10 @@ impl RobotDescription {
         }
         for camera in &spec.cameras {
             if camera.look_at.is_none() && (camera.forward.is_none() || camera.up.is_none()) {
-                return Err(RobotError::Invalid(format!("camera {} needs look_at, or forward and up", camera.name)));
+                return Err(RobotError::Invalid(format!(
+                    "camera {} needs look_at, or forward and up",
+                    camera.name
+                )));
             }
         }
         Ok(())

@@ -12,7 +12,9 @@ use std::sync::Arc;
 use nalgebra::{Isometry3, Vector3};
 
 pub use base::{BaseMotion, BasePose, Footprint, move_base};
-pub use description::{ArmSpec, CameraSpec, EndEffectorSpec, GripperSpec, RobotDescription, RobotSpec};
+pub use description::{
+    ArmSpec, CameraSpec, EndEffectorSpec, GripperSpec, RobotDescription, RobotSpec,
+};
 pub use to_mjcf::{END_EFFECTOR_SITE, JointGains, ROBOT_CONAFFINITY, ROBOT_CONTYPE, RobotMjcf};
 
 use crate::mujoco::mjcf::Element;
@@ -25,7 +27,11 @@ pub enum RobotError {
     #[error("URDF {path}: {message}")]
     Urdf { path: PathBuf, message: String },
     #[error("URDF {urdf} has no {kind} named \"{name}\", which the robot spec uses")]
-    Missing { urdf: PathBuf, kind: &'static str, name: String },
+    Missing {
+        urdf: PathBuf,
+        kind: &'static str,
+        name: String,
+    },
     #[error("robot: {0}")]
     Invalid(String),
     #[error("robot model: {0}")]
@@ -51,8 +57,17 @@ impl RobotModel {
     /// 120 Hz and, critically damped and then some, do not overshoot.
     pub fn new(description: RobotDescription) -> Result<RobotModel, RobotError> {
         let arm = &description.spec.arm;
-        let placeholder = vec![JointGains { kp: 1.0, damping: 1.0 }; arm.joints.len()];
-        let untuned = RobotModel { description: description.clone(), arm_gains: placeholder };
+        let placeholder = vec![
+            JointGains {
+                kp: 1.0,
+                damping: 1.0
+            };
+            arm.joints.len()
+        ];
+        let untuned = RobotModel {
+            description: description.clone(),
+            arm_gains: placeholder,
+        };
         let model = Arc::new(Model::from_xml_string(&untuned.standalone_mjcf()?)?);
         let robot = Robot::bind(&model, &untuned)?;
         let mut data = Data::new(&model)?;
@@ -64,15 +79,22 @@ impl RobotModel {
             .iter()
             .map(|&dof| {
                 let m = inertia[dof] * margin;
-                JointGains { kp: m * w * w, damping: 2.0 * zeta * m * w }
+                JointGains {
+                    kp: m * w * w,
+                    damping: 2.0 * zeta * m * w,
+                }
             })
             .collect();
-        Ok(RobotModel { description, arm_gains })
+        Ok(RobotModel {
+            description,
+            arm_gains,
+        })
     }
 
     /// The robot's MJCF pieces with its base at `base`.
     pub fn to_mjcf(&self, base: BasePose) -> Result<RobotMjcf, RobotError> {
-        self.description.to_mjcf(&base.to_isometry(), &self.arm_gains)
+        self.description
+            .to_mjcf(&base.to_isometry(), &self.arm_gains)
     }
 
     /// A model of the robot alone on a floor, at 120 Hz.
@@ -82,12 +104,25 @@ impl RobotModel {
         pieces.actuators.into_iter().for_each(|a| actuator.push(a));
         let root = Element::new("mujoco")
             .attr("model", &self.description.urdf.name)
-            .child(Element::new("compiler").attr("autolimits", "true").attr("angle", "radian"))
+            .child(
+                Element::new("compiler")
+                    .attr("autolimits", "true")
+                    .attr("angle", "radian"),
+            )
             .child(Element::new("option").attr("timestep", crate::PHYSICS_TIMESTEP))
             .child(
                 Element::new("worldbody")
-                    .child(Element::new("light").attr("pos", "0 0 3").attr("dir", "0 0 -1"))
-                    .child(Element::new("geom").attr("name", "floor").attr("type", "plane").attr("size", "5 5 0.1"))
+                    .child(
+                        Element::new("light")
+                            .attr("pos", "0 0 3")
+                            .attr("dir", "0 0 -1"),
+                    )
+                    .child(
+                        Element::new("geom")
+                            .attr("name", "floor")
+                            .attr("type", "plane")
+                            .attr("size", "5 5 0.1"),
+                    )
                     .child(pieces.body),
             )
             .child(actuator);
@@ -113,20 +148,33 @@ pub struct Robot {
 impl Robot {
     pub fn bind(model: &Model, robot: &RobotModel) -> Result<Robot, RobotError> {
         let spec = &robot.description.spec;
-        let joint_ids = |names: &[String]| names.iter().map(|n| model.joint_id(n)).collect::<Result<Vec<_>, _>>();
+        let joint_ids = |names: &[String]| {
+            names
+                .iter()
+                .map(|n| model.joint_id(n))
+                .collect::<Result<Vec<_>, _>>()
+        };
         let arm_joints = joint_ids(&spec.arm.joints)?;
         let gripper_joints = joint_ids(&spec.gripper.joints)?;
         let addresses = |ids: &[usize], f: fn(&Model, usize) -> Result<usize, MujocoError>| {
-            ids.iter().map(|&id| f(model, id)).collect::<Result<Vec<_>, _>>()
+            ids.iter()
+                .map(|&id| f(model, id))
+                .collect::<Result<Vec<_>, _>>()
         };
-        let actuators = |names: &[String]| names.iter().map(|n| model.actuator_id(n)).collect::<Result<Vec<_>, _>>();
+        let actuators = |names: &[String]| {
+            names
+                .iter()
+                .map(|n| model.actuator_id(n))
+                .collect::<Result<Vec<_>, _>>()
+        };
         let arm_limits = spec
             .arm
             .joints
             .iter()
             .map(|name| {
                 let joint = robot.description.joint(name)?;
-                (joint.joint_type != urdf_rs::JointType::Continuous).then_some((joint.limit.lower, joint.limit.upper))
+                (joint.joint_type != urdf_rs::JointType::Continuous)
+                    .then_some((joint.limit.lower, joint.limit.upper))
             })
             .collect();
         Ok(Robot {
@@ -181,7 +229,9 @@ impl Robot {
 
     /// Adds `deltas` (rad) to the arm's PD targets, kept within the joint limits.
     pub fn add_to_arm_targets(&self, data: &mut Data, deltas: &[f64]) {
-        for ((&actuator, limits), &delta) in self.arm_actuators.iter().zip(&self.arm_limits).zip(deltas) {
+        for ((&actuator, limits), &delta) in
+            self.arm_actuators.iter().zip(&self.arm_limits).zip(deltas)
+        {
             let target = data.ctrl()[actuator] + delta;
             data.ctrl_mut()[actuator] = match limits {
                 Some((lo, hi)) => target.clamp(*lo, *hi),

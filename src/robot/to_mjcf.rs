@@ -35,14 +35,21 @@ fn pose(origin: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = *origin.xyz;
     let [roll, pitch, yaw] = *origin.rpy;
     // URDF's rpy are fixed-axis X, then Y, then Z: R = Rz(yaw)·Ry(pitch)·Rx(roll).
-    Isometry3::from_parts(Translation3::new(x, y, z), UnitQuaternion::from_euler_angles(roll, pitch, yaw))
+    Isometry3::from_parts(
+        Translation3::new(x, y, z),
+        UnitQuaternion::from_euler_angles(roll, pitch, yaw),
+    )
 }
 
 fn set_pose(element: Element, pose: &Isometry3<f64>) -> Element {
     let t = pose.translation.vector;
     let q = pose.rotation.quaternion();
     let element = element.vector("pos", &[t.x, t.y, t.z]);
-    if pose.rotation.angle() < 1e-12 { element } else { element.vector("quat", &[q.w, q.i, q.j, q.k]) }
+    if pose.rotation.angle() < 1e-12 {
+        element
+    } else {
+        element.vector("quat", &[q.w, q.i, q.j, q.k])
+    }
 }
 
 fn camera(spec: &CameraSpec) -> Result<Element, RobotError> {
@@ -52,7 +59,8 @@ fn camera(spec: &CameraSpec) -> Result<Element, RobotError> {
         (None, Some(forward), Some(up)) => (Vector3::from(forward), Vector3::from(up)),
         _ => unreachable!("checked when the description was loaded"),
     };
-    let axes = camera_xyaxes(forward, up).map_err(|e| RobotError::Invalid(format!("camera {}: {e}", spec.name)))?;
+    let axes = camera_xyaxes(forward, up)
+        .map_err(|e| RobotError::Invalid(format!("camera {}: {e}", spec.name)))?;
     Ok(Element::new("camera")
         .attr("name", &spec.name)
         .vector("pos", &spec.position)
@@ -60,9 +68,16 @@ fn camera(spec: &CameraSpec) -> Result<Element, RobotError> {
         .attr("fovy", numbers(&[spec.fovy])))
 }
 
-fn geom(link: &urdf_rs::Link, index: usize, collision: &urdf_rs::Collision, rgba: Option<&str>) -> Result<Element, RobotError> {
+fn geom(
+    link: &urdf_rs::Link,
+    index: usize,
+    collision: &urdf_rs::Collision,
+    rgba: Option<&str>,
+) -> Result<Element, RobotError> {
     let (kind, size) = match &collision.geometry {
-        urdf_rs::Geometry::Box { size } => ("box", vec![size[0] / 2.0, size[1] / 2.0, size[2] / 2.0]),
+        urdf_rs::Geometry::Box { size } => {
+            ("box", vec![size[0] / 2.0, size[1] / 2.0, size[2] / 2.0])
+        }
         urdf_rs::Geometry::Cylinder { radius, length } => ("cylinder", vec![*radius, length / 2.0]),
         urdf_rs::Geometry::Capsule { radius, length } => ("capsule", vec![*radius, length / 2.0]),
         urdf_rs::Geometry::Sphere { radius } => ("sphere", vec![*radius]),
@@ -91,19 +106,32 @@ impl RobotDescription {
     fn link_rgba(&self, link: &urdf_rs::Link) -> Option<String> {
         let material = link.visual.first()?.material.as_ref()?;
         let color = material.color.as_ref().or_else(|| {
-            self.urdf.materials.iter().find(|m| m.name == material.name).and_then(|m| m.color.as_ref())
+            self.urdf
+                .materials
+                .iter()
+                .find(|m| m.name == material.name)
+                .and_then(|m| m.color.as_ref())
         })?;
         Some(numbers(&*color.rgba))
     }
 
     /// The MJCF body tree rooted at the spec's root link (a mocap body placed at `base_pose`),
     /// with `gains` for each arm joint (in the spec's order).
-    pub fn to_mjcf(&self, base_pose: &Isometry3<f64>, gains: &[JointGains]) -> Result<RobotMjcf, RobotError> {
+    pub fn to_mjcf(
+        &self,
+        base_pose: &Isometry3<f64>,
+        gains: &[JointGains],
+    ) -> Result<RobotMjcf, RobotError> {
         let mut children: HashMap<&str, Vec<&urdf_rs::Joint>> = HashMap::new();
         for joint in &self.urdf.joints {
-            children.entry(joint.parent.link.as_str()).or_default().push(joint);
+            children
+                .entry(joint.parent.link.as_str())
+                .or_default()
+                .push(joint);
         }
-        let root = Element::new("body").attr("name", &self.spec.root_link).attr("mocap", "true");
+        let root = Element::new("body")
+            .attr("name", &self.spec.root_link)
+            .attr("mocap", "true");
         let root = set_pose(root, base_pose);
         let mut actuators = Vec::new();
         let body = self.body(root, &self.spec.root_link, &children, gains, &mut actuators)?;
@@ -118,18 +146,30 @@ impl RobotDescription {
         gains: &[JointGains],
         actuators: &mut Vec<Element>,
     ) -> Result<Element, RobotError> {
-        let link = self.urdf.links.iter().find(|l| l.name == link_name).ok_or_else(|| {
-            RobotError::Invalid(format!("joint names child link {link_name}, which the URDF does not define"))
-        })?;
+        let link = self
+            .urdf
+            .links
+            .iter()
+            .find(|l| l.name == link_name)
+            .ok_or_else(|| {
+                RobotError::Invalid(format!(
+                    "joint names child link {link_name}, which the URDF does not define"
+                ))
+            })?;
         let inertial = &link.inertial;
         if inertial.mass.value > 0.0 {
             let i = &inertial.inertia;
             if i.ixy != 0.0 || i.ixz != 0.0 || i.iyz != 0.0 {
-                return Err(RobotError::Invalid(format!("link {}: only diagonal inertias are supported", link.name)));
+                return Err(RobotError::Invalid(format!(
+                    "link {}: only diagonal inertias are supported",
+                    link.name
+                )));
             }
             let frame = pose(&inertial.origin);
             let mut e = set_pose(Element::new("inertial"), &frame);
-            e = e.attr("mass", numbers(&[inertial.mass.value])).vector("diaginertia", &[i.ixx, i.iyy, i.izz]);
+            e = e
+                .attr("mass", numbers(&[inertial.mass.value]))
+                .vector("diaginertia", &[i.ixx, i.iyy, i.izz]);
             element.push(e);
         }
         let rgba = self.link_rgba(link);
@@ -158,18 +198,30 @@ impl RobotDescription {
 
     /// The child body of `joint`: placed at the joint's origin, with the joint itself unless it is
     /// fixed (in the URDF or the spec, which bakes its value into the placement).
-    fn child_body(&self, joint: &urdf_rs::Joint, gains: &[JointGains], actuators: &mut Vec<Element>) -> Result<Element, RobotError> {
+    fn child_body(
+        &self,
+        joint: &urdf_rs::Joint,
+        gains: &[JointGains],
+        actuators: &mut Vec<Element>,
+    ) -> Result<Element, RobotError> {
         let origin = pose(&joint.origin);
         let axis = Vector3::from(*joint.axis.xyz);
         let element = Element::new("body").attr("name", &joint.child.link);
         let moving = matches!(
             joint.joint_type,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Prismatic
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
         );
         if let Some(&value) = self.spec.fixed_joints.get(&joint.name).filter(|_| moving) {
             let motion = match joint.joint_type {
-                urdf_rs::JointType::Prismatic => Isometry3::translation(axis.x * value, axis.y * value, axis.z * value),
-                _ => Isometry3::from_parts(Translation3::identity(), Rotation3::new(axis.normalize() * value).into()),
+                urdf_rs::JointType::Prismatic => {
+                    Isometry3::translation(axis.x * value, axis.y * value, axis.z * value)
+                }
+                _ => Isometry3::from_parts(
+                    Translation3::identity(),
+                    Rotation3::new(axis.normalize() * value).into(),
+                ),
             };
             return Ok(set_pose(element, &(origin * motion)));
         }
@@ -179,10 +231,16 @@ impl RobotDescription {
             urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous => "hinge",
             urdf_rs::JointType::Prismatic => "slide",
             ref other => {
-                return Err(RobotError::Invalid(format!("joint {} has type {other:?}, which m3 does not support", joint.name)));
+                return Err(RobotError::Invalid(format!(
+                    "joint {} has type {other:?}, which m3 does not support",
+                    joint.name
+                )));
             }
         };
-        let mut mj_joint = Element::new("joint").attr("name", &joint.name).attr("type", kind).vector("axis", &*joint.axis.xyz);
+        let mut mj_joint = Element::new("joint")
+            .attr("name", &joint.name)
+            .attr("type", kind)
+            .vector("axis", &*joint.axis.xyz);
         let limited = joint.joint_type != urdf_rs::JointType::Continuous;
         let range = [joint.limit.lower, joint.limit.upper];
         if limited {
@@ -192,12 +250,24 @@ impl RobotDescription {
         let gripper = self.spec.gripper.joints.contains(&joint.name);
         let gain = match (arm_index, gripper) {
             (Some(i), _) => Some(*gains.get(i).ok_or_else(|| {
-                RobotError::Invalid(format!("{} gains for {} arm joints", gains.len(), self.spec.arm.joints.len()))
+                RobotError::Invalid(format!(
+                    "{} gains for {} arm joints",
+                    gains.len(),
+                    self.spec.arm.joints.len()
+                ))
             })?),
             (None, true) => {
-                let mass = self.urdf.links.iter().find(|l| l.name == joint.child.link).map_or(0.1, |l| l.inertial.mass.value);
+                let mass = self
+                    .urdf
+                    .links
+                    .iter()
+                    .find(|l| l.name == joint.child.link)
+                    .map_or(0.1, |l| l.inertial.mass.value);
                 let kp = self.spec.gripper.kp;
-                Some(JointGains { kp, damping: 2.0 * (kp * mass).sqrt() })
+                Some(JointGains {
+                    kp,
+                    damping: 2.0 * (kp * mass).sqrt(),
+                })
             }
             (None, false) => None,
         };

@@ -42,11 +42,19 @@ impl Placement {
     }
 
     pub fn frame(&self) -> Isometry3<f64> {
-        Isometry3::from_parts(Translation3::new(self.x, self.y, 0.0), UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw))
+        Isometry3::from_parts(
+            Translation3::new(self.x, self.y, 0.0),
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.yaw),
+        )
     }
 
     pub fn footprint(&self) -> Rect {
-        Rect { x: self.x, y: self.y, yaw: self.yaw, half: self.kind.footprint() }
+        Rect {
+            x: self.x,
+            y: self.y,
+            yaw: self.yaw,
+            half: self.kind.footprint(),
+        }
     }
 }
 
@@ -80,7 +88,7 @@ const LAYOUTS: [MacroLayout; MACRO_LAYOUTS] = [
     MacroLayout {
         counter: (0.33, 3.6, FACE_EAST),
         fridge: (0.445, 1.8, FACE_EAST),
-        sofa: (6.5, 0.45, FACE_NORTH),
+        sofa: (6.5, 0.48, FACE_NORTH),
         tv_stand: (6.5, 3.6, FACE_SOUTH),
         walls: &[(3.6, 7.0, 3.6, 4.6)],
     },
@@ -88,7 +96,7 @@ const LAYOUTS: [MacroLayout; MACRO_LAYOUTS] = [
     MacroLayout {
         counter: (7.6, 6.67, FACE_SOUTH),
         fridge: (5.8, 6.555, FACE_SOUTH),
-        sofa: (0.45, 3.0, FACE_EAST),
+        sofa: (0.48, 3.0, FACE_EAST),
         tv_stand: (3.4, 3.0, FACE_WEST),
         walls: &[(4.6, 7.0, 4.6, 4.4)],
     },
@@ -96,7 +104,7 @@ const LAYOUTS: [MacroLayout; MACRO_LAYOUTS] = [
     MacroLayout {
         counter: (3.2, 0.33, FACE_NORTH),
         fridge: (1.3, 0.445, FACE_NORTH),
-        sofa: (5.0, 6.55, FACE_SOUTH),
+        sofa: (5.0, 6.52, FACE_SOUTH),
         tv_stand: (5.0, 3.6, FACE_NORTH),
         walls: &[(10.0, 3.2, 7.4, 3.2)],
     },
@@ -104,7 +112,7 @@ const LAYOUTS: [MacroLayout; MACRO_LAYOUTS] = [
     MacroLayout {
         counter: (9.67, 3.9, FACE_WEST),
         fridge: (9.555, 5.8, FACE_WEST),
-        sofa: (0.45, 3.5, FACE_EAST),
+        sofa: (0.48, 3.5, FACE_EAST),
         tv_stand: (3.3, 3.5, FACE_WEST),
         walls: &[(6.3, 0.0, 6.3, 2.4), (6.3, 4.6, 6.3, 7.0)],
     },
@@ -159,7 +167,10 @@ fn wall(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
         x: (x0 + x1) / 2.0,
         y: (y0 + y1) / 2.0,
         yaw: 0.0,
-        half: [((x1 - x0).abs() / 2.0).max(half_t), ((y1 - y0).abs() / 2.0).max(half_t)],
+        half: [
+            ((x1 - x0).abs() / 2.0).max(half_t),
+            ((y1 - y0).abs() / 2.0).max(half_t),
+        ],
     }
 }
 
@@ -205,7 +216,12 @@ fn keep_out(p: &Placement) -> Rect {
     let [hx, hy] = p.kind.footprint();
     let (s, c) = p.yaw.sin_cos();
     let forward = 0.75;
-    Rect { x: p.x + c * forward, y: p.y + s * forward, yaw: p.yaw, half: [hx + forward, hy + 0.2] }
+    Rect {
+        x: p.x + c * forward,
+        y: p.y + s * forward,
+        yaw: p.yaw,
+        half: [hx + forward, hy + 0.2],
+    }
 }
 
 impl Apartment {
@@ -216,25 +232,52 @@ impl Apartment {
         }
         let layout = &LAYOUTS[macro_id];
         let mut walls = perimeter();
-        walls.extend(layout.walls.iter().map(|&(x0, y0, x1, y1)| wall(x0, y0, x1, y1)));
+        walls.extend(
+            layout
+                .walls
+                .iter()
+                .map(|&(x0, y0, x1, y1)| wall(x0, y0, x1, y1)),
+        );
         let fixed = [
-            Placement::new(FurnitureKind::Counter, layout.counter.0, layout.counter.1, layout.counter.2),
-            Placement::new(FurnitureKind::Fridge, layout.fridge.0, layout.fridge.1, layout.fridge.2),
+            Placement::new(
+                FurnitureKind::Counter,
+                layout.counter.0,
+                layout.counter.1,
+                layout.counter.2,
+            ),
+            Placement::new(
+                FurnitureKind::Fridge,
+                layout.fridge.0,
+                layout.fridge.1,
+                layout.fridge.2,
+            ),
         ];
         let seed = 0x4d33_0000_0000 + (macro_id as u64) * 1000 + micro_id as u64;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         const ATTEMPTS: usize = 200;
         for _ in 0..ATTEMPTS {
-            let Some(furniture) = sample_furniture(layout, &fixed, &walls, micro_id, &mut rng) else { continue };
+            let Some(furniture) = sample_furniture(layout, &fixed, &walls, micro_id, &mut rng)
+            else {
+                continue;
+            };
             let apartment = Apartment::assemble(macro_id, micro_id, furniture, walls.clone());
             if apartment.all_reachable() {
                 return Ok(apartment);
             }
         }
-        Err(SceneError::NoLayout { macro_id, micro_id, attempts: ATTEMPTS })
+        Err(SceneError::NoLayout {
+            macro_id,
+            micro_id,
+            attempts: ATTEMPTS,
+        })
     }
 
-    fn assemble(macro_id: usize, micro_id: usize, furniture: Vec<Placement>, walls: Vec<Rect>) -> Apartment {
+    fn assemble(
+        macro_id: usize,
+        micro_id: usize,
+        furniture: Vec<Placement>,
+        walls: Vec<Rect>,
+    ) -> Apartment {
         let mut obstacles: Vec<Rect> = walls.clone();
         obstacles.extend(furniture.iter().map(Placement::footprint));
         let t = WALL_THICKNESS;
@@ -243,24 +286,43 @@ impl Apartment {
         let mut articulations = Vec::new();
         for placement in &furniture {
             let frame = placement.frame();
-            let FurnitureModel { receptacles: shapes, articulations: joints, .. } = placement.kind.model();
+            let FurnitureModel {
+                receptacles: shapes,
+                articulations: joints,
+                ..
+            } = placement.kind.model();
             for shape in shapes {
                 let body_frame = frame * Isometry3::from(Translation3::from(shape.body_offset));
                 receptacles.push(Receptacle { shape, body_frame });
             }
             for shape in joints {
                 let handle_frame = frame * Isometry3::from(Translation3::from(shape.handle_offset));
-                articulations.push(Articulation { shape, handle_frame, furniture_frame: frame });
+                articulations.push(Articulation {
+                    shape,
+                    handle_frame,
+                    furniture_frame: frame,
+                });
             }
         }
-        Apartment { macro_id, micro_id, furniture, walls, receptacles, articulations, grid }
+        Apartment {
+            macro_id,
+            micro_id,
+            furniture,
+            walls,
+            receptacles,
+            articulations,
+            grid,
+        }
     }
 
     /// Every receptacle and handle has navigable cells within [`REACH`] in the plane.
     pub fn all_reachable(&self) -> bool {
         let near = |p: Vector3<f64>| !self.grid.cells_within(p.x, p.y, REACH).is_empty();
         self.receptacles.iter().all(|r| near(r.surface_center()))
-            && self.articulations.iter().all(|a| near(a.handle_frame.translation.vector))
+            && self
+                .articulations
+                .iter()
+                .all(|a| near(a.handle_frame.translation.vector))
     }
 
     /// Where the robot starts when nothing else says: the navigable cell nearest the middle of
@@ -271,7 +333,10 @@ impl Apartment {
             let [x, y] = self.grid.center(*c);
             (x - middle[0]).hypot(y - middle[1])
         };
-        let cell = self.grid.navigable_cells().min_by(|a, b| distance(a).total_cmp(&distance(b)));
+        let cell = self
+            .grid
+            .navigable_cells()
+            .min_by(|a, b| distance(a).total_cmp(&distance(b)));
         let [x, y] = cell.map_or(middle, |c| self.grid.center(c));
         crate::robot::BasePose::new(x, y, 0.0)
     }
@@ -309,19 +374,40 @@ fn sample_furniture(
     };
     // Micro variation 0 keeps the sofa and TV stand where the layout puts them.
     let nudge = if micro_id == 0 { 0.0 } else { 1.0 };
-    for (kind, (x, y, yaw)) in [(FurnitureKind::Sofa, layout.sofa), (FurnitureKind::TvStand, layout.tv_stand)] {
-        let candidate = (0..50).map(|_| {
-            let along = nudge * rng.random_range(-0.6..0.6);
-            let (s, c) = yaw.sin_cos();
-            // Slide along the wall the piece backs onto (its local y axis).
-            Placement::new(kind, x - s * along, y + c * along, yaw + nudge * rng.random_range(-0.1..0.1))
-        }).find(|p| fits(p, &placed, &blocked, 0.0))?;
+    for (kind, (x, y, yaw)) in [
+        (FurnitureKind::Sofa, layout.sofa),
+        (FurnitureKind::TvStand, layout.tv_stand),
+    ] {
+        let candidate = (0..50)
+            .map(|_| {
+                let along = nudge * rng.random_range(-0.6..0.6);
+                let (s, c) = yaw.sin_cos();
+                // Slide along the wall the piece backs onto (its local y axis).
+                Placement::new(
+                    kind,
+                    x - s * along,
+                    y + c * along,
+                    yaw + nudge * rng.random_range(-0.1..0.1),
+                )
+            })
+            .find(|p| fits(p, &placed, &blocked, 0.0))?;
         placed.push(candidate);
     }
-    for kind in [FurnitureKind::Table1, FurnitureKind::Table2, FurnitureKind::Chair] {
-        let candidate = (0..400).map(|_| {
-            Placement::new(kind, rng.random_range(0.5..WIDTH - 0.5), rng.random_range(0.5..DEPTH - 0.5), rng.random_range(-PI..PI))
-        }).find(|p| fits(p, &placed, &blocked, PASSAGE))?;
+    for kind in [
+        FurnitureKind::Table1,
+        FurnitureKind::Table2,
+        FurnitureKind::Chair,
+    ] {
+        let candidate = (0..400)
+            .map(|_| {
+                Placement::new(
+                    kind,
+                    rng.random_range(0.5..WIDTH - 0.5),
+                    rng.random_range(0.5..DEPTH - 0.5),
+                    rng.random_range(-PI..PI),
+                )
+            })
+            .find(|p| fits(p, &placed, &blocked, PASSAGE))?;
         placed.push(candidate);
     }
     Some(placed)
@@ -333,13 +419,39 @@ mod tests {
 
     #[test]
     fn overlap_of_rotated_rectangles() {
-        let a = Rect { x: 0.0, y: 0.0, yaw: 0.0, half: [1.0, 0.5] };
-        let b = Rect { x: 2.2, y: 0.0, yaw: 0.0, half: [1.0, 0.5] };
+        let a = Rect {
+            x: 0.0,
+            y: 0.0,
+            yaw: 0.0,
+            half: [1.0, 0.5],
+        };
+        let b = Rect {
+            x: 2.2,
+            y: 0.0,
+            yaw: 0.0,
+            half: [1.0, 0.5],
+        };
         assert!(!overlap(&a, &b, 0.0));
         assert!(overlap(&a, &b, 0.15));
-        let turned = Rect { x: 1.6, y: 0.0, yaw: FRAC_PI_2, half: [1.0, 0.5] };
-        assert!(!overlap(&a, &turned, 0.0), "turned, it is only 0.5 wide in x");
-        let diagonal = Rect { x: 1.5, y: 0.0, yaw: PI / 4.0, half: [0.5, 0.5] };
-        assert!(overlap(&a, &diagonal, 0.0), "its corner reaches x = 1.5 − 0.707");
+        let turned = Rect {
+            x: 1.6,
+            y: 0.0,
+            yaw: FRAC_PI_2,
+            half: [1.0, 0.5],
+        };
+        assert!(
+            !overlap(&a, &turned, 0.0),
+            "turned, it is only 0.5 wide in x"
+        );
+        let diagonal = Rect {
+            x: 1.5,
+            y: 0.0,
+            yaw: PI / 4.0,
+            half: [0.5, 0.5],
+        };
+        assert!(
+            overlap(&a, &diagonal, 0.0),
+            "its corner reaches x = 1.5 − 0.707"
+        );
     }
 }

@@ -6,7 +6,9 @@ pub mod furniture;
 pub mod navgrid;
 mod top_down;
 
-pub use apartment::{Apartment, Articulation, MACRO_LAYOUTS, MICRO_VARIATIONS, Placement, Receptacle};
+pub use apartment::{
+    Apartment, Articulation, MACRO_LAYOUTS, MICRO_VARIATIONS, Placement, Receptacle,
+};
 pub use furniture::FurnitureKind;
 pub use navgrid::{Cell, DistanceField, NavGrid, Rect};
 pub use top_down::top_down_map;
@@ -20,8 +22,14 @@ use crate::robot::{BasePose, RobotError, RobotModel};
 pub enum SceneError {
     #[error("no scene ({macro_id}, {micro_id}): macro layouts are 0–{} and micro variations 0–{}", MACRO_LAYOUTS - 1, MICRO_VARIATIONS - 1)]
     UnknownScene { macro_id: usize, micro_id: usize },
-    #[error("scene ({macro_id}, {micro_id}): no layout with every receptacle reachable in {attempts} draws")]
-    NoLayout { macro_id: usize, micro_id: usize, attempts: usize },
+    #[error(
+        "scene ({macro_id}, {micro_id}): no layout with every receptacle reachable in {attempts} draws"
+    )]
+    NoLayout {
+        macro_id: usize,
+        micro_id: usize,
+        attempts: usize,
+    },
     #[error("scene: {0}")]
     Robot(#[from] RobotError),
 }
@@ -36,35 +44,79 @@ const SCENE_CONTACT: u32 = 1;
 impl Apartment {
     /// The whole model: apartment, robot with its base at `base`, and `objects` (bodies for the
     /// worldbody, such as free-jointed clutter).
-    pub fn mjcf(&self, robot: &RobotModel, base: BasePose, objects: Vec<Element>) -> Result<String, SceneError> {
+    pub fn mjcf(
+        &self,
+        robot: &RobotModel,
+        base: BasePose,
+        objects: Vec<Element>,
+    ) -> Result<String, SceneError> {
         let robot = robot.to_mjcf(base)?;
         let mut world = Element::new("worldbody")
-            .child(Element::new("light").attr("name", "sun").attr("pos", "5 3.5 6").attr("dir", "0 0 -1").attr("directional", "true").attr("castshadow", "true").attr("diffuse", "0.6 0.6 0.6"))
-            .child(Element::new("light").attr("pos", "2 2 2.1").attr("dir", "0.3 0.3 -1").attr("castshadow", "false").attr("diffuse", "0.3 0.3 0.3"))
+            .child(
+                Element::new("light")
+                    .attr("name", "sun")
+                    .attr("pos", "5 3.5 6")
+                    .attr("dir", "0 0 -1")
+                    .attr("directional", "true")
+                    .attr("castshadow", "true")
+                    .attr("diffuse", "0.6 0.6 0.6"),
+            )
+            .child(
+                Element::new("light")
+                    .attr("pos", "2 2 2.1")
+                    .attr("dir", "0.3 0.3 -1")
+                    .attr("castshadow", "false")
+                    .attr("diffuse", "0.3 0.3 0.3"),
+            )
             .child(
                 Element::new("geom")
                     .attr("name", "floor")
                     .attr("type", "plane")
-                    .vector("pos", &[apartment::WIDTH / 2.0, apartment::DEPTH / 2.0, 0.0])
-                    .vector("size", &[apartment::WIDTH / 2.0 + 1.0, apartment::DEPTH / 2.0 + 1.0, 0.1])
+                    .vector(
+                        "pos",
+                        &[apartment::WIDTH / 2.0, apartment::DEPTH / 2.0, 0.0],
+                    )
+                    .vector(
+                        "size",
+                        &[
+                            apartment::WIDTH / 2.0 + 1.0,
+                            apartment::DEPTH / 2.0 + 1.0,
+                            0.1,
+                        ],
+                    )
                     .attr("material", "floor"),
             );
         let overview_eye = Vector3::new(-1.0, -3.0, 9.0);
         let target = Vector3::new(apartment::WIDTH / 2.0, apartment::DEPTH / 2.0, 0.0);
-        let axes = camera_xyaxes(target - overview_eye, Vector3::z()).expect("the overview camera looks down at an angle");
-        world.push(Element::new("camera").attr("name", OVERVIEW_CAMERA).vector("pos", overview_eye.as_slice()).vector("xyaxes", &axes).attr("fovy", "60"));
+        let axes = camera_xyaxes(target - overview_eye, Vector3::z())
+            .expect("the overview camera looks down at an angle");
+        world.push(
+            Element::new("camera")
+                .attr("name", OVERVIEW_CAMERA)
+                .vector("pos", overview_eye.as_slice())
+                .vector("xyaxes", &axes)
+                .attr("fovy", "60"),
+        );
         for (i, wall) in self.walls.iter().enumerate() {
             world.push(
                 Element::new("geom")
                     .attr("name", format!("wall{i}"))
                     .attr("type", "box")
                     .vector("pos", &[wall.x, wall.y, apartment::WALL_HEIGHT / 2.0])
-                    .vector("size", &[wall.half[0], wall.half[1], apartment::WALL_HEIGHT / 2.0])
+                    .vector(
+                        "size",
+                        &[wall.half[0], wall.half[1], apartment::WALL_HEIGHT / 2.0],
+                    )
                     .attr("rgba", "0.88 0.86 0.82 1"),
             );
         }
         for placement in &self.furniture {
-            let body = placement.kind.model().body.vector("pos", &[placement.x, placement.y, 0.0]).attr("euler", format!("0 0 {}", numbers(&[placement.yaw])));
+            let body = placement
+                .kind
+                .model()
+                .body
+                .vector("pos", &[placement.x, placement.y, 0.0])
+                .attr("euler", format!("0 0 {}", numbers(&[placement.yaw])));
             world.push(body);
         }
         world.push(robot.body);
@@ -72,10 +124,25 @@ impl Apartment {
         let mut actuator = Element::new("actuator");
         robot.actuators.into_iter().for_each(|a| actuator.push(a));
         let root = Element::new("mujoco")
-            .attr("model", format!("apartment_{}_{}", self.macro_id, self.micro_id))
-            .child(Element::new("compiler").attr("autolimits", "true").attr("angle", "radian"))
-            .child(Element::new("option").attr("timestep", crate::PHYSICS_TIMESTEP).attr("cone", "elliptic"))
-            .child(Element::new("size").attr("nconmax", "1000").attr("njmax", "4000"))
+            .attr(
+                "model",
+                format!("apartment_{}_{}", self.macro_id, self.micro_id),
+            )
+            .child(
+                Element::new("compiler")
+                    .attr("autolimits", "true")
+                    .attr("angle", "radian"),
+            )
+            .child(
+                Element::new("option")
+                    .attr("timestep", crate::PHYSICS_TIMESTEP)
+                    .attr("cone", "elliptic"),
+            )
+            .child(
+                Element::new("size")
+                    .attr("nconmax", "1000")
+                    .attr("njmax", "4000"),
+            )
             .child(
                 Element::new("visual")
                     .child(Element::new("map").attr("znear", "0.005").attr("zfar", "5"))
@@ -91,8 +158,22 @@ impl Apartment {
             )
             .child(
                 Element::new("asset")
-                    .child(Element::new("texture").attr("name", "floor").attr("type", "2d").attr("builtin", "checker").attr("rgb1", "0.72 0.62 0.5").attr("rgb2", "0.66 0.56 0.45").attr("width", "256").attr("height", "256"))
-                    .child(Element::new("material").attr("name", "floor").attr("texture", "floor").attr("texrepeat", "10 7")),
+                    .child(
+                        Element::new("texture")
+                            .attr("name", "floor")
+                            .attr("type", "2d")
+                            .attr("builtin", "checker")
+                            .attr("rgb1", "0.72 0.62 0.5")
+                            .attr("rgb2", "0.66 0.56 0.45")
+                            .attr("width", "256")
+                            .attr("height", "256"),
+                    )
+                    .child(
+                        Element::new("material")
+                            .attr("name", "floor")
+                            .attr("texture", "floor")
+                            .attr("texrepeat", "10 7"),
+                    ),
             )
             .child(world)
             .child(actuator);

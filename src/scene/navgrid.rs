@@ -74,7 +74,10 @@ impl NavGrid {
         let mut clear = vec![false; cols * rows];
         for row in 0..rows {
             for col in 0..cols {
-                let (x, y) = (min[0] + (col as f64 + 0.5) * CELL_SIZE, min[1] + (row as f64 + 0.5) * CELL_SIZE);
+                let (x, y) = (
+                    min[0] + (col as f64 + 0.5) * CELL_SIZE,
+                    min[1] + (row as f64 + 0.5) * CELL_SIZE,
+                );
                 clear[row * cols + col] = obstacles.iter().all(|o| o.distance(x, y) > robot_radius);
             }
         }
@@ -82,9 +85,20 @@ impl NavGrid {
     }
 
     /// A grid from a given map of clear cells (row-major, row 0 at the bottom).
-    pub fn from_clear_cells(origin: [f64; 2], cols: usize, rows: usize, clear: Vec<bool>) -> NavGrid {
+    pub fn from_clear_cells(
+        origin: [f64; 2],
+        cols: usize,
+        rows: usize,
+        clear: Vec<bool>,
+    ) -> NavGrid {
         assert_eq!(clear.len(), cols * rows, "one flag per cell");
-        let mut grid = NavGrid { origin, cols, rows, navigable: vec![false; clear.len()], clear };
+        let mut grid = NavGrid {
+            origin,
+            cols,
+            rows,
+            navigable: vec![false; clear.len()],
+            clear,
+        };
         grid.keep_largest_island();
         grid
     }
@@ -133,14 +147,32 @@ impl NavGrid {
     fn moves<'a>(&'a self, cell: Cell, open: &'a [bool]) -> impl Iterator<Item = (Cell, f64)> + 'a {
         let (c, r) = (cell.0 as isize, cell.1 as isize);
         let is_open = move |c: isize, r: isize| {
-            c >= 0 && r >= 0 && (c as usize) < self.cols && (r as usize) < self.rows && open[r as usize * self.cols + c as usize]
+            c >= 0
+                && r >= 0
+                && (c as usize) < self.cols
+                && (r as usize) < self.rows
+                && open[r as usize * self.cols + c as usize]
         };
-        const STEPS: [(isize, isize); 8] = [(1, 0), (-1, 0), (0, 1), (0, -1), (1, 1), (1, -1), (-1, 1), (-1, -1)];
+        const STEPS: [(isize, isize); 8] = [
+            (1, 0),
+            (-1, 0),
+            (0, 1),
+            (0, -1),
+            (1, 1),
+            (1, -1),
+            (-1, 1),
+            (-1, -1),
+        ];
         STEPS.iter().filter_map(move |&(dc, dr)| {
             let diagonal = dc != 0 && dr != 0;
-            let ok = is_open(c + dc, r + dr) && (!diagonal || (is_open(c + dc, r) && is_open(c, r + dr)));
+            let ok = is_open(c + dc, r + dr)
+                && (!diagonal || (is_open(c + dc, r) && is_open(c, r + dr)));
             ok.then(|| {
-                let length = if diagonal { CELL_SIZE * std::f64::consts::SQRT_2 } else { CELL_SIZE };
+                let length = if diagonal {
+                    CELL_SIZE * std::f64::consts::SQRT_2
+                } else {
+                    CELL_SIZE
+                };
                 (((c + dc) as usize, (r + dr) as usize), length)
             })
         })
@@ -160,16 +192,22 @@ impl NavGrid {
     pub fn cell_at(&self, x: f64, y: f64) -> Option<Cell> {
         let c = ((x - self.origin[0]) / CELL_SIZE).floor();
         let r = ((y - self.origin[1]) / CELL_SIZE).floor();
-        (c >= 0.0 && r >= 0.0 && (c as usize) < self.cols && (r as usize) < self.rows).then_some((c as usize, r as usize))
+        (c >= 0.0 && r >= 0.0 && (c as usize) < self.cols && (r as usize) < self.rows)
+            .then_some((c as usize, r as usize))
     }
 
     /// World coordinates of a cell's centre.
     pub fn center(&self, cell: Cell) -> [f64; 2] {
-        [self.origin[0] + (cell.0 as f64 + 0.5) * CELL_SIZE, self.origin[1] + (cell.1 as f64 + 0.5) * CELL_SIZE]
+        [
+            self.origin[0] + (cell.0 as f64 + 0.5) * CELL_SIZE,
+            self.origin[1] + (cell.1 as f64 + 0.5) * CELL_SIZE,
+        ]
     }
 
     pub fn navigable_cells(&self) -> impl Iterator<Item = Cell> + '_ {
-        (0..self.navigable.len()).filter(|&i| self.navigable[i]).map(|i| (i % self.cols, i / self.cols))
+        (0..self.navigable.len())
+            .filter(|&i| self.navigable[i])
+            .map(|i| (i % self.cols, i / self.cols))
     }
 
     pub fn navigable_count(&self) -> usize {
@@ -179,25 +217,34 @@ impl NavGrid {
     /// A navigable cell drawn uniformly.
     pub fn sample(&self, rng: &mut impl rand::Rng) -> Option<Cell> {
         let count = self.navigable_count();
-        (count > 0).then(|| self.navigable_cells().nth(rng.random_range(0..count)).expect("count cells exist"))
+        (count > 0).then(|| {
+            self.navigable_cells()
+                .nth(rng.random_range(0..count))
+                .expect("count cells exist")
+        })
     }
 
     /// Navigable cells whose centres lie within `radius` of world point (x, y).
     pub fn cells_within(&self, x: f64, y: f64, radius: f64) -> Vec<Cell> {
-        self.navigable_cells().filter(|&c| {
-            let [cx, cy] = self.center(c);
-            (cx - x).hypot(cy - y) <= radius
-        }).collect()
+        self.navigable_cells()
+            .filter(|&c| {
+                let [cx, cy] = self.center(c);
+                (cx - x).hypot(cy - y) <= radius
+            })
+            .collect()
     }
 
     /// Navigable cells whose centres lie in the box `min`..`max` (x, y) of `frame` (the box is
     /// taken at the frame's height, so only x and y matter).
     pub fn cells_in_box(&self, frame: &Isometry3<f64>, min: [f64; 2], max: [f64; 2]) -> Vec<Cell> {
-        self.navigable_cells().filter(|&c| {
-            let [cx, cy] = self.center(c);
-            let local = frame.inverse_transform_point(&Point3::new(cx, cy, frame.translation.z));
-            (min[0]..=max[0]).contains(&local.x) && (min[1]..=max[1]).contains(&local.y)
-        }).collect()
+        self.navigable_cells()
+            .filter(|&c| {
+                let [cx, cy] = self.center(c);
+                let local =
+                    frame.inverse_transform_point(&Point3::new(cx, cy, frame.translation.z));
+                (min[0]..=max[0]).contains(&local.x) && (min[1]..=max[1]).contains(&local.y)
+            })
+            .collect()
     }
 
     /// Geodesic distance from the nearest of `sources` to every cell: one multi-source
@@ -223,14 +270,19 @@ impl NavGrid {
                 }
             }
         }
-        DistanceField { cols: self.cols, metres }
+        DistanceField {
+            cols: self.cols,
+            metres,
+        }
     }
 
     /// Geodesic distance between two world points (their cells), infinite if either is off the
     /// island or they are not connected.
     pub fn geodesic(&self, from: [f64; 2], to: [f64; 2]) -> f64 {
         match (self.cell_at(from[0], from[1]), self.cell_at(to[0], to[1])) {
-            (Some(a), Some(b)) if self.is_navigable(a) && self.is_navigable(b) => self.distances_from(&[a]).at(b),
+            (Some(a), Some(b)) if self.is_navigable(a) && self.is_navigable(b) => {
+                self.distances_from(&[a]).at(b)
+            }
             _ => f64::INFINITY,
         }
     }

@@ -42,7 +42,8 @@ fn fill_cell(image: &mut RgbImage, rows: usize, (col, row): (usize, usize), colo
 /// The map; `marks` are world (x, y) points drawn as coloured dots (robot start, targets…).
 pub fn top_down_map(apartment: &Apartment, marks: &[([f64; 2], [u8; 3])]) -> RgbImage {
     let grid = &apartment.grid;
-    let mut image = RgbImage::from_pixel(grid.cols as u32 * SCALE, grid.rows as u32 * SCALE, BLOCKED);
+    let mut image =
+        RgbImage::from_pixel(grid.cols as u32 * SCALE, grid.rows as u32 * SCALE, BLOCKED);
     for row in 0..grid.rows {
         for col in 0..grid.cols {
             if grid.is_navigable((col, row)) {
@@ -63,7 +64,12 @@ pub fn top_down_map(apartment: &Apartment, marks: &[([f64; 2], [u8; 3])]) -> Rgb
         let c = frame * nalgebra::Point3::from(receptacle.shape.center);
         let h = receptacle.shape.half_extents;
         let heading = frame.rotation * nalgebra::Vector3::x();
-        let rect = Rect { x: c.x, y: c.y, yaw: heading.y.atan2(heading.x), half: [h.x, h.y] };
+        let rect = Rect {
+            x: c.x,
+            y: c.y,
+            yaw: heading.y.atan2(heading.x),
+            half: [h.x, h.y],
+        };
         fill_rect(&mut image, apartment, &rect, RECEPTACLE);
     }
     let dot = |image: &mut RgbImage, x: f64, y: f64, radius: f64, color: Rgb<u8>| {

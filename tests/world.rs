@@ -1,0 +1,351 @@
+//! The robot and the apartments, compiled and simulated in MuJoCo.
+
+use std::sync::Arc;
+
+use m3::mujoco::{Data, Model, ObjKind};
+use m3::robot::{BasePose, Robot, RobotDescription, RobotModel};
+use m3::scene::{Apartment, MACRO_LAYOUTS, MICRO_VARIATIONS, NavGrid};
+
+fn fetch() -> RobotModel {
+    RobotModel::fetch().expect("the Fetch loads")
+}
+
+fn compiled(apartment: &Apartment, robot: &RobotModel) -> (Arc<Model>, Data, Robot) {
+    let xml = apartment
+        .mjcf(robot, apartment.default_robot_start(), Vec::new())
+        .unwrap();
+    let model = Arc::new(Model::from_xml_string(&xml).unwrap());
+    let handle = Robot::bind(&model, robot).unwrap();
+    let mut data = Data::new(&model).unwrap();
+    handle.reset_to_rest(&mut data).unwrap();
+    (model, data, handle)
+}
+
+#[test]
+fn all_105_scenes_compile_and_stay_still_for_two_seconds() {
+    let robot = fetch();
+    for macro_id in 0..MACRO_LAYOUTS {
+        for micro_id in 0..MICRO_VARIATIONS {
+            let apartment = Apartment::new(macro_id, micro_id).unwrap();
+            let (model, mut data, _) = compiled(&apartment, &robot);
+            let before: Vec<_> = (0..model.nbody())
+                .map(|b| data.body_pose(b).unwrap().translation.vector)
+                .collect();
+            for _ in 0..240 {
+                let warnings = data.step().unwrap();
+                assert!(
+                    warnings.is_empty(),
+                    "scene ({macro_id}, {micro_id}): {warnings}"
+                );
+            }
+            for (b, start) in before.iter().enumerate() {
+                let moved = (data.body_pose(b).unwrap().translation.vector - start).norm();
+                let name = model.name(ObjKind::Body, b).unwrap_or("?");
+                assert!(
+                    moved < 0.01,
+                    "scene ({macro_id}, {micro_id}): body {name} moved {moved} m"
+                );
+            }
+            for contact in data.contacts() {
+                assert!(
+                    contact.distance > -0.005,
+                    "scene ({macro_id}, {micro_id}): contact penetrates {} m",
+                    -contact.distance
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn the_same_scene_is_built_the_same_every_time_and_scenes_differ() {
+    let robot = fetch();
+    let a = Apartment::new(2, 7).unwrap();
+    let b = Apartment::new(2, 7).unwrap();
+    let start = a.default_robot_start();
+    assert_eq!(
+        a.mjcf(&robot, start, vec![]).unwrap(),
+        b.mjcf(&robot, start, vec![]).unwrap()
+    );
+    let other = Apartment::new(2, 8).unwrap();
+    assert_ne!(
+        a.furniture, other.furniture,
+        "micro variations move the small furniture"
+    );
+    let layout = Apartment::new(3, 7).unwrap();
+    assert_ne!(
+        a.placement(m3::scene::FurnitureKind::Counter),
+        layout.placement(m3::scene::FurnitureKind::Counter)
+    );
+}
+
+#[test]
+fn unknown_scenes_and_bad_urdfs_are_clear_errors() {
+    let text = Apartment::new(5, 0).unwrap_err().to_string();
+    assert_eq!(
+        text,
+        "no scene (5, 0): macro layouts are 0–4 and micro variations 0–20"
+    );
+    assert!(Apartment::new(0, 21).is_err());
+
+    let dir = std::env::temp_dir().join(format!("m3-urdf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = std::fs::read_to_string("configs/robots/fetch.toml").unwrap();
+    std::fs::write(
+        dir.join("broken.urdf"),
+        "<robot name='x'><link name='a'></robot>",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        spec.replace(
+            "robots/fetch/fetch.urdf",
+            &dir.join("broken.urdf").display().to_string(),
+        ),
+    )
+    .unwrap();
+    let text = RobotDescription::load(&dir.join("spec.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.starts_with(&format!("URDF {}: ", dir.join("broken.urdf").display())),
+        "{text}"
+    );
+    assert!(!text.contains('\n'), "{text}");
+
+    let urdf = std::fs::read_to_string("robots/fetch/fetch.urdf")
+        .unwrap()
+        .replace("elbow_flex_joint", "elbow_joint");
+    std::fs::write(dir.join("renamed.urdf"), urdf).unwrap();
+    std::fs::write(
+        dir.join("spec.toml"),
+        spec.replace(
+            "robots/fetch/fetch.urdf",
+            &dir.join("renamed.urdf").display().to_string(),
+        ),
+    )
+    .unwrap();
+    let text = RobotDescription::load(&dir.join("spec.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        text.ends_with("has no joint named \"elbow_flex_joint\", which the robot spec uses"),
+        "{text}"
+    );
+
+    std::fs::write(
+        dir.join("spec.toml"),
+        spec.replace("[arm]", "[arm]\nspeed = 3"),
+    )
+    .unwrap();
+    let text = RobotDescription::load(&dir.join("spec.toml"))
+        .unwrap_err()
+        .to_string();
+    assert!(text.contains("unknown field `speed`"), "{text}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_arm_tracks_a_target_step_within_one_control_step_without_overshoot() {
+    let robot = fetch();
+    let model = Arc::new(Model::from_xml_string(&robot.standalone_mjcf().unwrap()).unwrap());
+    let arm = Robot::bind(&model, &robot).unwrap();
+    let mut data = Data::new(&model).unwrap();
+    arm.reset_to_rest(&mut data).unwrap();
+    for _ in 0..60 {
+        data.step().unwrap();
+    }
+    let start = arm.arm_positions(&data);
+    let step = 0.025;
+    arm.add_to_arm_targets(&mut data, &[step; 7]);
+    let mut peak = vec![f64::MIN; 7];
+    for substep in 0..40 {
+        data.step().unwrap();
+        let q = arm.arm_positions(&data);
+        for j in 0..7 {
+            peak[j] = peak[j].max(q[j] - start[j]);
+        }
+        if substep == 3 {
+            for j in 0..7 {
+                let reached = (q[j] - start[j]) / step;
+                assert!(
+                    reached > 0.95,
+                    "joint {j} reached {reached:.3} of the step after one control step"
+                );
+            }
+        }
+    }
+    for (j, p) in peak.iter().enumerate() {
+        assert!(
+            p / step < 1.02,
+            "joint {j} overshot to {:.4} of the step",
+            p / step
+        );
+    }
+}
+
+#[test]
+fn the_rest_pose_puts_the_end_effector_in_front_of_the_robot() {
+    let robot = fetch();
+    let apartment = Apartment::new(0, 0).unwrap();
+    let (_, data, handle) = compiled(&apartment, &robot);
+    let ee = handle.end_effector_in_base(&data).unwrap();
+    // The paper's rest point is (0.5, 0, 1.0); our primitive Fetch puts it 8 cm from there.
+    let paper = nalgebra::Vector3::new(0.5, 0.0, 1.0);
+    assert!((ee - paper).norm() < 0.1, "end-effector at rest: {ee:?}");
+    assert!((handle.base_pose(&data).unwrap().x - apartment.default_robot_start().x).abs() < 1e-9);
+}
+
+#[test]
+fn drawers_and_the_fridge_door_travel_their_full_range_and_stop_at_their_limits() {
+    let robot = fetch();
+    let apartment = Apartment::new(1, 3).unwrap();
+    let (model, mut data, _) = compiled(&apartment, &robot);
+    for articulation in &apartment.articulations {
+        let joint = model.joint_id(&articulation.shape.joint).unwrap();
+        let (qpos, dof) = (
+            model.joint_qpos_address(joint).unwrap(),
+            model.joint_dof_address(joint).unwrap(),
+        );
+        let [lower, upper] = articulation.shape.range;
+        // A firm pull: 40 N on a drawer, 30 N·m (about 40 N at the handle) on the door.
+        let push = if articulation.shape.name.starts_with("drawer") {
+            40.0
+        } else {
+            30.0
+        };
+        for (force, limit) in [(push, upper), (-push, lower)] {
+            data.qfrc_applied_mut()[dof] = force;
+            let mut extreme = data.qpos()[qpos];
+            for _ in 0..360 {
+                data.step().unwrap();
+                extreme = if force > 0.0 {
+                    extreme.max(data.qpos()[qpos])
+                } else {
+                    extreme.min(data.qpos()[qpos])
+                };
+            }
+            let name = &articulation.shape.name;
+            assert!(
+                (data.qpos()[qpos] - limit).abs() < 0.01,
+                "{name} rests at {} instead of its limit {limit}",
+                data.qpos()[qpos]
+            );
+            assert!(
+                (extreme - limit).abs() < 0.02,
+                "{name} went to {extreme}, past its limit {limit}"
+            );
+        }
+        data.qfrc_applied_mut()[dof] = 0.0;
+    }
+}
+
+#[test]
+fn every_receptacle_has_navigable_cells_within_two_metres() {
+    for macro_id in 0..MACRO_LAYOUTS {
+        for micro_id in 0..MICRO_VARIATIONS {
+            let apartment = Apartment::new(macro_id, micro_id).unwrap();
+            assert_eq!(apartment.receptacles.len(), 12);
+            for receptacle in &apartment.receptacles {
+                let c = receptacle.surface_center();
+                let near = apartment.grid.cells_within(c.x, c.y, 2.0);
+                assert!(
+                    !near.is_empty(),
+                    "scene ({macro_id}, {micro_id}): {} has no free cell within 2 m",
+                    receptacle.name()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn geodesic_distance_is_symmetric_and_never_below_the_straight_line() {
+    use rand::{RngExt, SeedableRng};
+    let apartment = Apartment::new(4, 0).unwrap();
+    let grid = &apartment.grid;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..20 {
+        let a = grid.sample(&mut rng).unwrap();
+        let b = grid.sample(&mut rng).unwrap();
+        let (pa, pb) = (grid.center(a), grid.center(b));
+        let ab = grid.geodesic(pa, pb);
+        let ba = grid.geodesic(pb, pa);
+        assert!((ab - ba).abs() < 1e-9, "{ab} vs {ba}");
+        let straight = (pa[0] - pb[0]).hypot(pa[1] - pb[1]);
+        assert!(
+            ab >= straight - 1e-9 && ab.is_finite(),
+            "geodesic {ab} < straight line {straight}"
+        );
+        assert!(
+            ab < straight * 3.0 + 2.0,
+            "a connected apartment has no huge detours: {ab} vs {straight}"
+        );
+    }
+    // A region's distance is the minimum over its cells (multi-source).
+    let region = grid.cells_within(2.0, 2.0, 0.5);
+    let field = grid.distances_from(&region);
+    let probe = grid.sample(&mut rng).unwrap();
+    let by_hand = region
+        .iter()
+        .map(|&c| grid.distances_from(&[c]).at(probe))
+        .fold(f64::INFINITY, f64::min);
+    assert!((field.at(probe) - by_hand).abs() < 1e-9);
+    let _ = rng.random::<u8>();
+}
+
+#[test]
+fn geodesic_distance_matches_a_hand_computed_case() {
+    // 7 × 5 cells; a wall in column 3 from row 0 to row 3, open only at row 4:
+    //   row 4: . . . . . . .
+    //   row 3: . . . # . . .
+    //   row 2: . . . # . . .
+    //   row 1: . . . # . . .
+    //   row 0: S . . # . . G
+    let (cols, rows) = (7, 5);
+    let clear: Vec<bool> = (0..rows * cols)
+        .map(|i| !(i % cols == 3 && i / cols <= 3))
+        .collect();
+    let grid = NavGrid::from_clear_cells([0.0, 0.0], cols, rows, clear);
+    let field = grid.distances_from(&[(0, 0)]);
+    // From (0,0) the path must reach (2,3), step diagonally? No: (3,4) is the only gap, and the
+    // diagonal (2,3)→(3,4) is refused because (3,3) is a wall, so: (0,0)→(2,2) two diagonals,
+    // (2,2)→(2,4) two straight, (2,4)→(4,4) two straight, (4,4)→(6,2) two diagonals, then
+    // (6,2)→(6,0) two straight: 4 diagonals and 6 straights.
+    let cell = 0.05;
+    let expected = 4.0 * cell * std::f64::consts::SQRT_2 + 6.0 * cell;
+    assert!(
+        (field.at((6, 0)) - expected).abs() < 1e-9,
+        "{} vs {expected}",
+        field.at((6, 0))
+    );
+    assert!((field.at((2, 0)) - 2.0 * cell).abs() < 1e-12);
+    assert_eq!(grid.navigable_count(), rows * cols - 4);
+}
+
+#[test]
+fn the_base_moves_only_onto_free_cells() {
+    use m3::robot::{Footprint, move_base};
+    let apartment = Apartment::new(0, 0).unwrap();
+    let grid = &apartment.grid;
+    let start = apartment.default_robot_start();
+    assert!(grid.is_free(start.x, start.y));
+    // Drive west at 1.5 m/s: the robot must stop before the west wall (x = 0), 0.3 m short.
+    let mut pose = BasePose {
+        yaw: std::f64::consts::PI,
+        ..start
+    };
+    let mut blocked = false;
+    for _ in 0..300 {
+        let motion = move_base(pose, 1.5, 0.0, 1.0 / 30.0, grid);
+        blocked |= motion.blocked;
+        pose = motion.pose;
+        assert!(grid.is_free(pose.x, pose.y));
+    }
+    assert!(blocked, "the wall or furniture stopped the base");
+    assert!(
+        pose.x > 0.3 - 0.05,
+        "stopped {} m from the west wall",
+        pose.x
+    );
+}
