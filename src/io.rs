@@ -81,6 +81,11 @@ pub fn save_rgb_png(path: &Path, image: &image::RgbImage) -> Result<(), IoError>
     )
 }
 
+/// An 8-bit grayscale image as PNG.
+pub fn save_gray_png(path: &Path, image: &image::GrayImage) -> Result<(), IoError> {
+    encode_png(path, image.width(), image.height(), image.as_raw(), image::ExtendedColorType::L8)
+}
+
 /// A depth image as a 16-bit grayscale PNG in millimetres (saturating at 65.535 m), the
 /// convention of depth cameras and most datasets.
 pub fn save_depth_png_millimetres(path: &Path, depth: &DepthImage) -> Result<(), IoError> {

@@ -1,12 +1,13 @@
 //! Writes what an apartment looks like: a top-down map (navigable cells, furniture, receptacle
-//! surfaces, handles, the robot's start) and third-person RGB renders of the scene with the robot.
+//! surfaces, handles, the robot's start), third-person RGB renders of the scene with the robot, and
+//! the robot's two depth images.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 
 use clap::Parser;
-use m3::io::save_rgb_png;
+use m3::io::{save_gray_png, save_rgb_png};
 use m3::mujoco::{Data, Model, Renderer};
 use m3::robot::{Robot, RobotModel};
 use m3::scene::{Apartment, OVERVIEW_CAMERA, top_down_map};
@@ -50,8 +51,16 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
         let image = renderer.rgb(&mut data, model.camera_id(camera)?, w, h)?;
         save_rgb_png(&args.out.join(format!("{stem}_{camera}.png")), &image)?;
     }
+    // What the robot's depth cameras see, as the policy will: 128×128, shown over 0–5 m.
+    for camera in ["head_depth", "arm_depth"] {
+        let depth = renderer.depth(&mut data, model.camera_id(camera)?, 128, 128)?;
+        let preview = image::GrayImage::from_fn(128, 128, |x, y| {
+            image::Luma([(depth.at(x as usize, y as usize) / 5.0 * 255.0).clamp(0.0, 255.0) as u8])
+        });
+        save_gray_png(&args.out.join(format!("{stem}_{camera}.png")), &preview)?;
+    }
     Ok(format!(
-        "scene ({}, {}): {} pieces of furniture, {} receptacles, {} navigable cells of 5 cm; robot at ({:.2}, {:.2}); wrote {}/{stem}{{.xml,_map.png,_{OVERVIEW_CAMERA}.png,_third_person.png}}",
+        "scene ({}, {}): {} pieces of furniture, {} receptacles, {} navigable cells of 5 cm; robot at ({:.2}, {:.2}); wrote {}/{stem}{{.xml,_map.png,_{OVERVIEW_CAMERA}.png,_third_person.png,_head_depth.png,_arm_depth.png}}",
         args.macro_id,
         args.micro_id,
         apartment.furniture.len(),
