@@ -10,3 +10,4 @@ pub mod robot;
 /// MuJoCo's timestep: physics at 120 Hz, four substeps per 30 Hz control step (the paper's).
 pub const PHYSICS_TIMESTEP: f64 = 1.0 / 120.0;
 pub mod scene;
+pub mod episode;

@@ -4,6 +4,7 @@
 pub mod apartment;
 pub mod furniture;
 pub mod navgrid;
+pub mod objects;
 mod top_down;
 
 pub use apartment::{
@@ -138,11 +139,12 @@ impl Apartment {
                     .attr("timestep", crate::PHYSICS_TIMESTEP)
                     .attr("cone", "elliptic"),
             )
-            .child(
-                Element::new("size")
-                    .attr("nconmax", "1000")
-                    .attr("njmax", "4000"),
-            )
+            // Room for a cluttered apartment without waste. MuJoCo 2.2 allocates njmax² numbers
+            // per mjData and sizes its default stack from njmax²: 4000 rows cost 900 MB per
+            // mjData, and zeroing it dominated episode generation. Measured with 25 objects at
+            // rest: ~120 contacts, ~370 constraint rows, 137k stack numbers; these sizes leave
+            // 2.5–7× headroom (a step that still runs out is an error, not a crash).
+            .child(Element::new("size").attr("nconmax", "300").attr("njmax", "1000").attr("nstack", "1000000"))
             .child(
                 Element::new("visual")
                     .child(Element::new("map").attr("znear", "0.005").attr("zfar", "5"))

@@ -226,12 +226,23 @@ impl NavGrid {
 
     /// Navigable cells whose centres lie within `radius` of world point (x, y).
     pub fn cells_within(&self, x: f64, y: f64, radius: f64) -> Vec<Cell> {
-        self.navigable_cells()
-            .filter(|&c| {
-                let [cx, cy] = self.center(c);
-                (cx - x).hypot(cy - y) <= radius
-            })
-            .collect()
+        // Only the cells in the circle's bounding square can qualify.
+        let span = |v: f64, origin: f64, n: usize| {
+            let lo = ((v - radius - origin) / CELL_SIZE).floor().max(0.0) as usize;
+            let hi = (((v + radius - origin) / CELL_SIZE).ceil().max(0.0) as usize).min(n);
+            lo..hi
+        };
+        let (cols, rows) = (span(x, self.origin[0], self.cols), span(y, self.origin[1], self.rows));
+        let mut cells = Vec::new();
+        for row in rows {
+            for col in cols.clone() {
+                let [cx, cy] = self.center((col, row));
+                if self.navigable[row * self.cols + col] && (cx - x).hypot(cy - y) <= radius {
+                    cells.push((col, row));
+                }
+            }
+        }
+        cells
     }
 
     /// Navigable cells whose centres lie in the box `min`..`max` (x, y) of `frame` (the box is
