@@ -258,8 +258,7 @@ fn apartment_with_objects(count: usize) -> (Arc<Model>, Robot) {
                 ),
         );
     }
-    let xml = apartment
-        .mjcf(&robot_model, apartment.default_robot_start(), bodies)
+    let xml = apartment.mjcf(Some((&robot_model, apartment.default_robot_start())), bodies)
         .unwrap();
     let model = Arc::new(Model::from_xml_string(&xml).unwrap());
     let robot = Robot::bind(&model, &robot_model).unwrap();

@@ -3,6 +3,7 @@
 //! Layers, each importing only those below it (see DESIGN.md): `mujoco` (bindings, model and
 //! data, offscreen rendering), then the robot, scenes, episodes, tasks, RL and chaining.
 
+pub mod cli;
 pub mod io;
 pub mod mujoco;
 pub mod robot;

@@ -131,7 +131,7 @@ fn the_bowl_holds_an_apple() {
     let mut above = episode.targets[0].goal;
     above[2] += 0.005 + 0.0369 + 0.02;
     episode.objects[apple].position = above;
-    let scene = episode.scene().unwrap();
+    let scene = episode.load_scene(None).unwrap();
     let mut data = scene.data;
     for _ in 0..240 {
         data.step().unwrap();

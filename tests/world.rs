@@ -12,7 +12,7 @@ fn fetch() -> RobotModel {
 
 fn compiled(apartment: &Apartment, robot: &RobotModel) -> (Arc<Model>, Data, Robot) {
     let xml = apartment
-        .mjcf(robot, apartment.default_robot_start(), Vec::new())
+        .mjcf(Some((robot, apartment.default_robot_start())), Vec::new())
         .unwrap();
     let model = Arc::new(Model::from_xml_string(&xml).unwrap());
     let handle = Robot::bind(&model, robot).unwrap();
@@ -64,8 +64,8 @@ fn the_same_scene_is_built_the_same_every_time_and_scenes_differ() {
     let b = Apartment::new(2, 7).unwrap();
     let start = a.default_robot_start();
     assert_eq!(
-        a.mjcf(&robot, start, vec![]).unwrap(),
-        b.mjcf(&robot, start, vec![]).unwrap()
+        a.mjcf(Some((&robot, start)), vec![]).unwrap(),
+        b.mjcf(Some((&robot, start)), vec![]).unwrap()
     );
     let other = Apartment::new(2, 8).unwrap();
     assert_ne!(

@@ -33,7 +33,7 @@ struct Args {
     out: PathBuf,
 }
 
-fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+fn run(args: &Args) -> m3::cli::Outcome {
     let tasks = args.task.map_or(Task::ALL.to_vec(), |t| vec![t]);
     let splits = args.split.map_or(vec![Split::CrossConfiguration, Split::CrossLayout], |s| vec![s]);
     for &task in &tasks {
@@ -61,16 +61,9 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             }
         }
     }
-    Ok(())
+    Ok(String::new())
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    m3::cli::finish(run(&Args::parse()))
 }

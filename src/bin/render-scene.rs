@@ -38,7 +38,7 @@ struct Args {
     out: PathBuf,
 }
 
-fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
+fn run(args: &Args) -> m3::cli::Outcome {
     let model = Arc::new(Model::from_xml_file(&args.scene)?);
     let depth_camera = model.camera_id(&args.depth_camera)?;
     let rgb_camera = model.camera_id(&args.rgb_camera)?;
@@ -79,15 +79,5 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(summary) => {
-            println!("{summary}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    m3::cli::finish(run(&Args::parse()))
 }

@@ -31,7 +31,7 @@ const CLUTTER: [u8; 3] = [120, 120, 120];
 const START: [u8; 3] = [220, 40, 40];
 const GOAL: [u8; 3] = [30, 110, 230];
 
-fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
+fn run(args: &Args) -> m3::cli::Outcome {
     let episodes = read_episodes(&args.episodes)?;
     let count = episodes.len();
     let episode = episodes.into_iter().nth(args.index).ok_or_else(|| format!("{} holds {count} episodes, not {}", args.episodes.display(), args.index + 1))?;
@@ -49,7 +49,7 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
     }
     let stem = format!("{}_{}_{}", episode.task.name(), episode.split.name(), episode.episode_id);
     save_rgb_png(&args.out.join(format!("{stem}_map.png")), &top_down_map(&apartment, &marks))?;
-    let mut scene = episode.scene()?;
+    let mut scene = episode.load_scene(Some(apartment.default_robot_start()))?;
     let mut renderer = Renderer::new(&scene.model)?;
     let camera = scene.model.camera_id(OVERVIEW_CAMERA)?;
     let image = renderer.rgb(&mut scene.data, camera, args.width, args.width * 3 / 4)?;
@@ -63,15 +63,5 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(summary) => {
-            println!("{summary}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    m3::cli::finish(run(&Args::parse()))
 }

@@ -31,11 +31,11 @@ struct Args {
     out: PathBuf,
 }
 
-fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
+fn run(args: &Args) -> m3::cli::Outcome {
     let apartment = Apartment::new(args.macro_id, args.micro_id)?;
     let robot_model = RobotModel::fetch()?;
     let start = apartment.default_robot_start();
-    let xml = apartment.mjcf(&robot_model, start, Vec::new())?;
+    let xml = apartment.mjcf(Some((&robot_model, start)), Vec::new())?;
     let stem = format!("scene_{}_{}", args.macro_id, args.micro_id);
     m3::io::write_atomic(&args.out.join(format!("{stem}.xml")), xml.as_bytes())?;
     let map = top_down_map(&apartment, &[([start.x, start.y], [220, 40, 40])]);
@@ -73,15 +73,5 @@ fn run(args: &Args) -> Result<String, Box<dyn std::error::Error>> {
 }
 
 fn main() -> ExitCode {
-    let args = Args::parse();
-    match run(&args) {
-        Ok(summary) => {
-            println!("{summary}");
-            ExitCode::SUCCESS
-        }
-        Err(e) => {
-            eprintln!("error: {e}");
-            ExitCode::FAILURE
-        }
-    }
+    m3::cli::finish(run(&Args::parse()))
 }

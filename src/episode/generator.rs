@@ -15,7 +15,7 @@ use serde::Serialize;
 use super::split::{Split, Task};
 use super::{Episode, EpisodeError, FORMAT, PlacedObject, SceneId, Target, VERSION};
 use crate::mujoco::{Data, Model};
-use crate::robot::{Robot, RobotModel};
+use crate::robot::{BasePose, Robot, RobotModel};
 use crate::scene::Apartment;
 use crate::scene::objects::{CATALOG, ObjectKind};
 
@@ -177,9 +177,9 @@ struct Pose {
     quaternion: [f64; 4],
 }
 
-/// Something that takes room on a receptacle.
+/// Room that an object takes on a receptacle.
 #[derive(Debug, Clone)]
-struct Footprint {
+struct Occupied {
     receptacle: String,
     x: f64,
     y: f64,
@@ -188,7 +188,7 @@ struct Footprint {
 
 /// A pose for `kind` on `receptacle`, clear of `occupied` and within reach; `None` when the
 /// receptacle is too small or too low for it, or no try found room.
-fn sample_pose(apartment: &Apartment, receptacle: &str, kind: &ObjectKind, occupied: &[Footprint], rng: &mut ChaCha8Rng) -> Option<Pose> {
+fn sample_pose(apartment: &Apartment, receptacle: &str, kind: &ObjectKind, occupied: &[Occupied], rng: &mut ChaCha8Rng) -> Option<Pose> {
     let r = apartment.receptacle(receptacle)?;
     let half = r.shape.half_extents;
     if kind.height() > 2.0 * half.z {
@@ -211,8 +211,8 @@ fn sample_pose(apartment: &Apartment, receptacle: &str, kind: &ObjectKind, occup
     None
 }
 
-fn footprint(receptacle: &str, kind: &ObjectKind, pose: &Pose) -> Footprint {
-    Footprint { receptacle: receptacle.to_string(), x: pose.position[0], y: pose.position[1], radius: kind.footprint_radius() }
+fn footprint(receptacle: &str, kind: &ObjectKind, pose: &Pose) -> Occupied {
+    Occupied { receptacle: receptacle.to_string(), x: pose.position[0], y: pose.position[1], radius: kind.footprint_radius() }
 }
 
 fn robot_model() -> Result<&'static RobotModel, EpisodeError> {
@@ -236,24 +236,34 @@ struct Settled {
     rests: bool,
 }
 
-/// A compiled episode scene at its initial state: the apartment, the robot at rest at its
-/// default start, the objects, and the articulations set.
+/// A compiled episode scene at its initial state: the apartment, the objects, the
+/// articulations set, and the robot at rest where it was asked for.
 pub struct EpisodeScene {
     pub model: Arc<Model>,
     pub data: Data,
-    pub robot: Robot,
+    pub robot: Option<Robot>,
     /// Body id of each object, in the episode's order.
     pub object_bodies: Vec<usize>,
 }
 
-fn build_scene(apartment: &Apartment, bodies: &[Body], articulations: &BTreeMap<String, f64>) -> Result<EpisodeScene, EpisodeError> {
-    let robot_model = robot_model()?;
+fn build_scene(
+    apartment: &Apartment,
+    bodies: &[Body],
+    articulations: &BTreeMap<String, f64>,
+    robot_at: Option<BasePose>,
+) -> Result<EpisodeScene, EpisodeError> {
+    let robot_model = match robot_at {
+        Some(base) => Some((robot_model()?, base)),
+        None => None,
+    };
     let elements = bodies.iter().map(|b| b.kind.body(&b.name, b.pose.position, b.pose.quaternion)).collect();
-    let xml = apartment.mjcf(robot_model, apartment.default_robot_start(), elements)?;
+    let xml = apartment.mjcf(robot_model, elements)?;
     let model = Arc::new(Model::from_xml_string(&xml)?);
-    let robot = Robot::bind(&model, robot_model)?;
+    let robot = robot_model.map(|(r, _)| Robot::bind(&model, r)).transpose()?;
     let mut data = Data::new(&model)?;
-    robot.reset_to_rest(&mut data)?;
+    if let Some(robot) = &robot {
+        robot.reset_to_rest(&mut data)?;
+    }
     for (joint, &value) in articulations {
         let address = model.joint_qpos_address(model.joint_id(joint)?)?;
         data.qpos_mut()[address] = value;
@@ -264,8 +274,9 @@ fn build_scene(apartment: &Apartment, bodies: &[Body], articulations: &BTreeMap<
 }
 
 impl Episode {
-    /// The episode's scene, compiled, at its initial state.
-    pub fn scene(&self) -> Result<EpisodeScene, EpisodeError> {
+    /// The episode's scene, compiled, at its initial state, with the robot at rest at `robot_at`
+    /// (or without it).
+    pub fn load_scene(&self, robot_at: Option<BasePose>) -> Result<EpisodeScene, EpisodeError> {
         let apartment = Apartment::new(self.scene.macro_id, self.scene.micro_id)?;
         let bodies: Vec<Body> = self
             .objects
@@ -275,13 +286,13 @@ impl Episode {
                 Ok(Body { name: o.name.clone(), kind, pose: Pose { position: o.position, quaternion: o.quaternion } })
             })
             .collect::<Result<_, EpisodeError>>()?;
-        build_scene(&apartment, &bodies, &self.articulations)
+        build_scene(&apartment, &bodies, &self.articulations, robot_at)
     }
 
     /// How far (m) each object moves in `steps` physics steps from the episode's initial
-    /// state with no action: a check that the episode starts at rest.
+    /// state, with no robot: a check that the episode starts at rest.
     pub fn drift(&self, steps: usize) -> Result<Vec<f64>, EpisodeError> {
-        let EpisodeScene { mut data, object_bodies, .. } = self.scene()?;
+        let EpisodeScene { mut data, object_bodies, .. } = self.load_scene(None)?;
         let start: Vec<_> = object_bodies.iter().map(|&b| data.body_pose(b)).collect::<Result<_, _>>()?;
         for _ in 0..steps {
             data.step()?;
@@ -295,9 +306,10 @@ impl Episode {
 }
 
 /// Simulates the bodies for a second and reports where each came to rest; `None` when the
-/// simulation diverged (MuJoCo reset it), which condemns the whole placement.
+/// simulation diverged (MuJoCo reset it), which condemns the whole placement. The robot is not
+/// there: an episode does not say where it stands, and its arm could reach over a table.
 fn settle(apartment: &Apartment, bodies: &[Body], articulations: &BTreeMap<String, f64>) -> Result<Option<Vec<Settled>>, EpisodeError> {
-    let EpisodeScene { mut data, object_bodies, .. } = build_scene(apartment, bodies, articulations)?;
+    let EpisodeScene { mut data, object_bodies, .. } = build_scene(apartment, bodies, articulations, None)?;
     let start: Vec<_> = object_bodies.iter().map(|&b| data.body_pose(b)).collect::<Result<_, _>>()?;
     for _ in 0..SETTLE_STEPS {
         if data.step()?.reset_the_state() {
@@ -339,7 +351,7 @@ fn place(
     plans: &mut [ObjectPlan],
     todo: &[usize],
     phase: Phase,
-    occupied: &mut Vec<Footprint>,
+    occupied: &mut Vec<Occupied>,
     poses: &mut [Option<Pose>],
     stats: &mut GenerationStats,
     rng: &mut ChaCha8Rng,
@@ -378,7 +390,7 @@ fn place_and_settle(
     plans: &mut [ObjectPlan],
     movable: &[usize],
     phase: Phase,
-    mut occupied: Vec<Footprint>,
+    mut occupied: Vec<Occupied>,
     poses: &mut [Option<Pose>],
     articulations: &BTreeMap<String, f64>,
     stats: &mut GenerationStats,
@@ -457,7 +469,7 @@ fn try_episode(
     // (targets are moved one after another, so another target may still stand there) and of
     // the other goals.
     let targets: Vec<usize> = (0..n).filter(|&i| plans[i].goal_receptacle.is_some()).collect();
-    let occupied: Vec<Footprint> = (0..n).map(|i| footprint(&plans[i].receptacle, plans[i].kind, &starts[i])).collect();
+    let occupied: Vec<Occupied> = (0..n).map(|i| footprint(&plans[i].receptacle, plans[i].kind, &starts[i])).collect();
     let mut goal_poses: Vec<Option<Pose>> = starts.iter().copied().map(Some).collect();
     let Some(goals) = place_and_settle(apartment, &mut plans, &targets, Phase::Goal, occupied, &mut goal_poses, &articulations, stats, rng)? else {
         return Ok(None);

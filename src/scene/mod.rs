@@ -43,15 +43,14 @@ pub const OVERVIEW_CAMERA: &str = "overview";
 const SCENE_CONTACT: u32 = 1;
 
 impl Apartment {
-    /// The whole model: apartment, robot with its base at `base`, and `objects` (bodies for the
-    /// worldbody, such as free-jointed clutter).
+    /// The whole model: apartment, the robot with its base at the given pose (if any), and
+    /// `objects` (bodies for the worldbody, such as free-jointed clutter).
     pub fn mjcf(
         &self,
-        robot: &RobotModel,
-        base: BasePose,
+        robot: Option<(&RobotModel, BasePose)>,
         objects: Vec<Element>,
     ) -> Result<String, SceneError> {
-        let robot = robot.to_mjcf(base)?;
+        let robot = robot.map(|(model, base)| model.to_mjcf(base)).transpose()?;
         let mut world = Element::new("worldbody")
             .child(
                 Element::new("light")
@@ -120,10 +119,12 @@ impl Apartment {
                 .attr("euler", format!("0 0 {}", numbers(&[placement.yaw])));
             world.push(body);
         }
-        world.push(robot.body);
-        objects.into_iter().for_each(|o| world.push(o));
         let mut actuator = Element::new("actuator");
-        robot.actuators.into_iter().for_each(|a| actuator.push(a));
+        if let Some(robot) = robot {
+            world.push(robot.body);
+            robot.actuators.into_iter().for_each(|a| actuator.push(a));
+        }
+        objects.into_iter().for_each(|o| world.push(o));
         let root = Element::new("mujoco")
             .attr(
                 "model",

@@ -87,11 +87,6 @@ impl ObjectKind {
         }
     }
 
-    /// Whether the abstract grasp may pick it up (all of HAB's objects can be grasped).
-    pub fn graspable(&self) -> bool {
-        true
-    }
-
     /// The geoms of the object, in its body frame.
     pub fn geoms(&self) -> Vec<Element> {
         let rgba = numbers(&self.rgba);
@@ -138,7 +133,8 @@ impl ObjectKind {
         }
     }
 
-    /// A free-jointed body named `name` at `pos` (its origin), turned by `yaw` about +z.
+    /// A free-jointed body (and joint) named `name`, its origin at `pos`, oriented by `quat`
+    /// (w, x, y, z).
     pub fn body(&self, name: &str, pos: [f64; 3], quat: [f64; 4]) -> Element {
         let mut body = Element::new("body").attr("name", name).vector("pos", &pos).vector("quat", &quat).child(Element::new("freejoint").attr("name", name));
         for g in self.geoms() {
