@@ -349,3 +349,24 @@ fn the_base_moves_only_onto_free_cells() {
         pose.x
     );
 }
+
+#[test]
+fn regions_in_front_of_the_fridge_and_a_drawer_are_boxes_in_their_frames() {
+    let apartment = Apartment::new(3, 5).unwrap();
+    for (name, frame, min, max) in [
+        ("fridge_door", apartment.articulation("fridge_door").unwrap().furniture_frame, [1.0, -0.5], [1.8, 0.5]),
+        ("drawer_middle", apartment.articulation("drawer_middle").unwrap().handle_frame, [0.30, -0.35], [0.45, 0.35]),
+    ] {
+        let cells = apartment.grid.cells_in_box(&frame, min, max);
+        assert!(!cells.is_empty(), "{name}: the region has navigable cells");
+        for cell in cells {
+            let [x, y] = apartment.grid.center(cell);
+            let local = frame.inverse_transform_point(&nalgebra::Point3::new(x, y, frame.translation.z));
+            assert!(local.x >= min[0] && local.x <= max[0] && local.y >= min[1] && local.y <= max[1], "{name}: {local:?}");
+            assert!(apartment.grid.is_navigable(cell));
+        }
+        // The region lies in front of the furniture: +x of the frame points into the room.
+        let ahead = frame * nalgebra::Point3::new(max[0], 0.0, 0.0);
+        assert!(apartment.grid.cell_at(ahead.x, ahead.y).is_some_and(|c| apartment.grid.is_navigable(c)), "{name}");
+    }
+}

@@ -11,8 +11,8 @@ use super::RobotError;
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// The URDF, relative to the spec file's directory's parent chain: resolved against the
-    /// current directory first, then against the spec file's directory.
+    /// The URDF: a path that exists as given (say, relative to the current directory), or else
+    /// one relative to the spec file's directory.
     pub urdf: PathBuf,
     /// The link that becomes the kinematically moved base.
     pub root_link: String,
