@@ -158,7 +158,7 @@ fn the_arm_tracks_a_target_step_within_one_control_step_without_overshoot() {
     let start = arm.arm_positions(&data);
     let step = 0.025;
     arm.add_to_arm_targets(&mut data, &[step; 7]);
-    let mut peak = vec![f64::MIN; 7];
+    let mut peak = [f64::MIN; 7];
     for substep in 0..40 {
         data.step().unwrap();
         let q = arm.arm_positions(&data);

@@ -92,6 +92,7 @@ impl Model {
         let source_name = "<xml string>".to_string();
         install_handlers();
         // mjVFS holds fixed arrays for 2000 file names (about 2 MB): keep it off the stack.
+        // SAFETY: mjVFS is plain C data (counts, chars, pointers) for which all-zero is valid.
         let mut vfs: Box<ffi::mjVFS> = unsafe { Box::new_zeroed().assume_init() };
         let name = CString::new(VIRTUAL_NAME).expect("constant has no NUL");
         let size = i32::try_from(xml.len()).map_err(|_| MujocoError::Load {
