@@ -12,3 +12,4 @@ pub mod robot;
 pub const PHYSICS_TIMESTEP: f64 = 1.0 / 120.0;
 pub mod scene;
 pub mod episode;
+pub mod task;

@@ -299,6 +299,13 @@ impl Model {
         Ok(unsafe { *self.raw().geom_bodyid.add(id) } as usize)
     }
 
+    /// The top-level body (a child of the world) of the subtree that body `id` belongs to.
+    pub fn body_root(&self, id: usize) -> Result<usize, MujocoError> {
+        self.check_id(ObjKind::Body, id)?;
+        // SAFETY: body_rootid has nbody entries and id < nbody.
+        Ok(unsafe { *self.raw().body_rootid.add(id) } as usize)
+    }
+
     /// Vertical field of view of camera `id`, in degrees.
     pub fn camera_fovy(&self, id: usize) -> Result<f64, MujocoError> {
         self.check_id(ObjKind::Camera, id)?;

@@ -1,0 +1,89 @@
+//! The abstract ("magic") grasp of Habitat 2.0: a grasp command snaps the closest graspable
+//! object within reach to the end-effector, and it then follows the gripper rigidly until
+//! released. The held object is moved kinematically before every physics step (its free joint
+//! set, its velocity zeroed), so it still pushes what it meets; the shared MuJoCo model is not
+//! changed (welds would need a model per environment in MuJoCo 2.2).
+
+use nalgebra::{Isometry3, UnitQuaternion};
+
+use crate::mujoco::{Data, Model, MujocoError};
+
+/// Objects farther than this from the end-effector cannot be grasped (m).
+pub const GRASP_RANGE: f64 = 0.15;
+
+/// A free-jointed body that can be grasped.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Graspable {
+    pub body: usize,
+    qpos: usize,
+    dof: usize,
+}
+
+impl Graspable {
+    /// The body `name`, whose free joint has the same name (as episodes make them).
+    pub fn bind(model: &Model, name: &str) -> Result<Graspable, MujocoError> {
+        let joint = model.joint_id(name)?;
+        Ok(Graspable { body: model.body_id(name)?, qpos: model.joint_qpos_address(joint)?, dof: model.joint_dof_address(joint)? })
+    }
+
+    fn set_pose(&self, data: &mut Data, pose: &Isometry3<f64>) {
+        let t = pose.translation.vector;
+        let q = pose.rotation.quaternion();
+        data.qpos_mut()[self.qpos..self.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
+        data.qvel_mut()[self.dof..self.dof + 6].fill(0.0);
+    }
+}
+
+/// What the gripper holds: index into the graspables and the orientation it was taken at.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Held {
+    index: usize,
+    /// The object's orientation in the end-effector frame (its position is the end-effector's).
+    rotation: UnitQuaternion<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub struct Grasp {
+    pub objects: Vec<Graspable>,
+    held: Option<Held>,
+}
+
+impl Grasp {
+    pub fn new(objects: Vec<Graspable>) -> Grasp {
+        Grasp { objects, held: None }
+    }
+
+    /// Index (into `objects`) of what is held.
+    pub fn held(&self) -> Option<usize> {
+        self.held.map(|h| h.index)
+    }
+
+    /// Grasps the closest object whose origin lies within [`GRASP_RANGE`] of `end_effector`;
+    /// returns its index, or `None` when nothing is in range.
+    pub fn grasp(&mut self, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<Option<usize>, MujocoError> {
+        let mut best: Option<(usize, f64, Isometry3<f64>)> = None;
+        for (i, object) in self.objects.iter().enumerate() {
+            let pose = data.body_pose(object.body)?;
+            let d = (pose.translation.vector - end_effector.translation.vector).norm();
+            if d <= GRASP_RANGE && best.as_ref().is_none_or(|b| d < b.1) {
+                best = Some((i, d, pose));
+            }
+        }
+        let Some((index, _, pose)) = best else { return Ok(None) };
+        self.held = Some(Held { index, rotation: end_effector.rotation.inverse() * pose.rotation });
+        self.follow(data, end_effector);
+        Ok(Some(index))
+    }
+
+    pub fn release(&mut self) {
+        self.held = None;
+    }
+
+    /// Puts the held object at the end-effector (call before each physics step).
+    pub fn follow(&self, data: &mut Data, end_effector: &Isometry3<f64>) {
+        if let Some(held) = self.held {
+            let pose = Isometry3::from_parts(end_effector.translation, end_effector.rotation * held.rotation);
+            self.objects[held.index].set_pose(data, &pose);
+        }
+    }
+}

@@ -1,0 +1,33 @@
+//! The rearrangement environment (Gymnasium's contract) and the skills' subtasks.
+//!
+//! Built so far: the continuous action space with per-skill gripper masks, the abstract grasp,
+//! collision forces, config-chosen observations (state sensors and depth), and the Pick
+//! subtask with stationary and mobile initial states. The other subtasks, navigation's discrete
+//! actions, the laser scan, the vector environment and the oracles are still to come.
+
+pub mod action;
+pub mod env;
+pub mod grasp;
+pub mod observation;
+pub mod pick;
+pub mod state;
+
+pub use action::{Action, GripperMask};
+pub use env::{EnvConfig, InitialState, RearrangeEnv, StepResult};
+pub use observation::{Observation, ObservationSpace, Sensor};
+
+#[derive(Debug, thiserror::Error)]
+pub enum TaskError {
+    #[error("invalid action: {0}")]
+    InvalidAction(String),
+    #[error("env config {path}: {message}")]
+    Config { path: std::path::PathBuf, message: String },
+    #[error("environment: {0}")]
+    State(String),
+    #[error("the simulation diverged ({0}); reset the environment")]
+    Diverged(String),
+    #[error(transparent)]
+    Episode(#[from] crate::episode::EpisodeError),
+    #[error(transparent)]
+    Mujoco(#[from] crate::mujoco::MujocoError),
+}

@@ -1,0 +1,130 @@
+//! Observations, chosen by config: the paper's state sensors and depth cameras.
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+use super::TaskError;
+use super::state::EnvState;
+use crate::mujoco::Renderer;
+
+/// Depth is clipped to [0, MAX_DEPTH] m and divided by it (the paper's normalisation).
+pub const MAX_DEPTH: f32 = 10.0;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Sensor {
+    /// The 7 arm joint positions (rad).
+    ArmJoints,
+    /// The end-effector position in the base frame (m).
+    EndEffectorInBase,
+    /// 1 if the gripper holds anything, else 0.
+    Holding,
+    /// The goal (s0 for Pick, s* for Place) in the base frame.
+    GoalInBase,
+    /// The goal in the end-effector frame.
+    GoalInEndEffector,
+    /// The head camera's depth image, `depth_size`², normalised.
+    HeadDepth,
+    /// The arm camera's depth image, `depth_size`², normalised.
+    ArmDepth,
+}
+
+impl Sensor {
+    pub fn name(self) -> &'static str {
+        match self {
+            Sensor::ArmJoints => "arm_joints",
+            Sensor::EndEffectorInBase => "end_effector_in_base",
+            Sensor::Holding => "holding",
+            Sensor::GoalInBase => "goal_in_base",
+            Sensor::GoalInEndEffector => "goal_in_end_effector",
+            Sensor::HeadDepth => "head_depth",
+            Sensor::ArmDepth => "arm_depth",
+        }
+    }
+
+    fn camera(self) -> Option<&'static str> {
+        match self {
+            Sensor::HeadDepth => Some("head_depth"),
+            Sensor::ArmDepth => Some("arm_depth"),
+            _ => None,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationConfig {
+    pub sensors: Vec<Sensor>,
+    #[serde(default = "default_depth_size")]
+    pub depth_size: usize,
+}
+
+fn default_depth_size() -> usize {
+    128
+}
+
+/// One observation: the state sensors concatenated in config order, and the depth images.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observation {
+    pub state: Vec<f32>,
+    /// (sensor name, side, side² values in [0, 1], rows top-down).
+    pub depth: Vec<(&'static str, usize, Vec<f32>)>,
+}
+
+/// The shapes of the observation, so that a policy can be built for it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObservationSpace {
+    /// (sensor name, length) of each part of `Observation::state`, in order.
+    pub state: Vec<(&'static str, usize)>,
+    /// (sensor name, side) of each depth image.
+    pub depth: Vec<(&'static str, usize)>,
+}
+
+impl ObservationConfig {
+    pub fn space(&self) -> ObservationSpace {
+        let mut space = ObservationSpace { state: Vec::new(), depth: Vec::new() };
+        for &sensor in &self.sensors {
+            match sensor {
+                Sensor::ArmJoints => space.state.push((sensor.name(), 7)),
+                Sensor::Holding => space.state.push((sensor.name(), 1)),
+                Sensor::EndEffectorInBase | Sensor::GoalInBase | Sensor::GoalInEndEffector => space.state.push((sensor.name(), 3)),
+                Sensor::HeadDepth | Sensor::ArmDepth => space.depth.push((sensor.name(), self.depth_size)),
+            }
+        }
+        space
+    }
+
+    pub fn needs_renderer(&self) -> bool {
+        self.sensors.iter().any(|s| s.camera().is_some())
+    }
+
+    /// Observes `state`, rendering with `renderer` where a depth sensor asks for it.
+    pub fn observe(&self, state: &mut EnvState, renderer: Option<&mut Renderer>) -> Result<Observation, TaskError> {
+        let mut observation = Observation { state: Vec::new(), depth: Vec::new() };
+        let data = &state.scene.data;
+        let base = data.body_pose(state.robot.base_body)?;
+        let ee = state.robot.end_effector(data)?;
+        let push = |v: Vector3<f64>, out: &mut Vec<f32>| out.extend(v.iter().map(|&x| x as f32));
+        for &sensor in &self.sensors {
+            match sensor {
+                Sensor::ArmJoints => observation.state.extend(state.robot.arm_positions(data).iter().map(|&q| q as f32)),
+                Sensor::EndEffectorInBase => push(state.robot.end_effector_in_base(data)?, &mut observation.state),
+                Sensor::Holding => observation.state.push(if state.grasp.held().is_some() { 1.0 } else { 0.0 }),
+                Sensor::GoalInBase => push(base.inverse_transform_point(&state.goal.into()).coords, &mut observation.state),
+                Sensor::GoalInEndEffector => push(ee.inverse_transform_point(&state.goal.into()).coords, &mut observation.state),
+                Sensor::HeadDepth | Sensor::ArmDepth => {}
+            }
+        }
+        if let Some(renderer) = renderer {
+            let side = self.depth_size;
+            for &sensor in &self.sensors {
+                let Some(camera) = sensor.camera() else { continue };
+                let id = state.scene.model.camera_id(camera)?;
+                let mut image = renderer.depth(&mut state.scene.data, id, side, side)?.metres;
+                image.iter_mut().for_each(|d| *d = d.clamp(0.0, MAX_DEPTH) / MAX_DEPTH);
+                observation.depth.push((sensor.name(), side, image));
+            }
+        }
+        Ok(observation)
+    }
+}

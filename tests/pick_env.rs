@@ -1,0 +1,181 @@
+//! The environment with the Pick subtask: Gymnasium's contract, the reward's terms, masks.
+
+use std::path::Path;
+
+use m3::task::{EnvConfig, RearrangeEnv};
+
+fn config(sensors: &str, max_steps: usize) -> EnvConfig {
+    let text = std::fs::read_to_string("configs/skills/pick_mobile.toml").unwrap();
+    let text = text
+        .replace("max_steps = 200", &format!("max_steps = {max_steps}"))
+        .lines()
+        .map(|l| if l.starts_with("sensors") { format!("sensors = {sensors}") } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n");
+    toml::from_str(&text).unwrap()
+}
+
+fn state_env(max_steps: usize) -> RearrangeEnv {
+    RearrangeEnv::new(config(r#"["arm_joints", "end_effector_in_base", "holding", "goal_in_base", "goal_in_end_effector"]"#, max_steps)).unwrap()
+}
+
+const STILL: [f32; 10] = [0.0; 10];
+
+/// Moves object `index` (of the grasp's list) to the end-effector, as if it had been there.
+fn put_at_gripper(env: &mut RearrangeEnv, index: usize) {
+    let state = env.state_mut().unwrap();
+    let ee = state.ee_position();
+    let body = state.grasp.objects[index].body;
+    let model = state.scene.model.clone();
+    let joint = model.joint_id(model.name(m3::mujoco::ObjKind::Body, body).unwrap()).unwrap();
+    let address = model.joint_qpos_address(joint).unwrap();
+    state.scene.data.qpos_mut()[address..address + 3].copy_from_slice(&[ee.x, ee.y, ee.z]);
+    state.scene.data.forward().unwrap();
+}
+
+#[test]
+fn the_config_files_load_and_describe_their_spaces() {
+    for name in ["pick_mobile", "pick_stationary"] {
+        let config = EnvConfig::from_file(Path::new(&format!("configs/skills/{name}.toml"))).unwrap();
+        let space = config.observation.space();
+        assert_eq!(space.depth, vec![("head_depth", 128), ("arm_depth", 128)]);
+        assert_eq!(space.state.iter().map(|(_, n)| n).sum::<usize>(), 7 + 3 + 1 + 3 + 3);
+    }
+    let text = EnvConfig::from_file(Path::new("configs/skills/missing.toml")).unwrap_err().to_string();
+    assert!(text.starts_with("env config configs/skills/missing.toml: "), "{text}");
+}
+
+#[test]
+fn reset_observes_what_the_space_says_including_depth() {
+    let mut env = RearrangeEnv::new(config(r#"["head_depth", "arm_joints", "holding"]"#, 200)).unwrap();
+    let obs = env.reset(Some(1)).unwrap();
+    let space = env.observation_space();
+    assert_eq!(obs.state.len(), space.state.iter().map(|(_, n)| n).sum::<usize>());
+    assert_eq!(obs.depth.len(), 1);
+    let (name, side, image) = &obs.depth[0];
+    assert_eq!((*name, *side, image.len()), ("head_depth", 128, 128 * 128));
+    assert!(image.iter().all(|d| (0.0..=1.0).contains(d)));
+    assert!(image.iter().any(|&d| d > 0.05 && d < 0.5), "the head camera sees the room within 0.5–5 m");
+    assert_eq!(obs.state[7], 0.0, "holding nothing");
+}
+
+#[test]
+fn moving_the_end_effector_toward_the_object_pays_four_times_the_distance_gained() {
+    let mut env = state_env(200);
+    env.reset(Some(3)).unwrap();
+    let mut checked = 0;
+    for step in 0..12 {
+        let before = env.state().unwrap().ee_to_target();
+        // Sweep the shoulder and elbow; some steps approach the object, some leave it.
+        let mut action = STILL;
+        action[2] = if step < 6 { 1.0 } else { -1.0 };
+        action[5] = 0.5;
+        let result = env.step(&action).unwrap();
+        let after = env.state().unwrap().ee_to_target();
+        let force_penalty = (0.001 * result.info.force).min(0.2);
+        let expected = 4.0 * (before - after) - force_penalty - 0.002;
+        assert!((result.reward - expected).abs() < 1e-9, "step {step}: reward {} vs {expected}", result.reward);
+        if (before - after).abs() > 1e-3 {
+            checked += 1;
+        }
+    }
+    assert!(checked >= 6, "the arm moved the end-effector on most steps");
+}
+
+#[test]
+fn picking_the_target_pays_the_bonus_and_at_rest_succeeds_and_pick_cannot_release() {
+    let mut env = state_env(200);
+    env.reset(Some(4)).unwrap();
+    let target = env.state().unwrap().target;
+    put_at_gripper(&mut env, target);
+    let mut grasp = STILL;
+    grasp[9] = 1.0;
+    let result = env.step(&grasp).unwrap();
+    assert!(env.state().unwrap().holding_target());
+    assert_eq!(result.observation.state[10], 1.0, "the holding flag");
+    assert!(result.info.success, "held at the rest position");
+    assert!(result.terminated && !result.truncated);
+    // 1 for the pick, 2.5 for success, the distance to rest barely changed.
+    assert!((result.reward - (1.0 + 2.5 - 0.002 - (0.001 * result.info.force).min(0.2))).abs() < 0.05, "{}", result.reward);
+    let text = env.step(&STILL).unwrap_err().to_string();
+    assert_eq!(text, "environment: the episode has ended: call reset");
+
+    // The mask: away from rest (so that the pick does not succeed at once), a release
+    // command does not release in Pick.
+    let mut env = state_env(200);
+    env.reset(Some(4)).unwrap();
+    let mut lift = STILL;
+    lift[3] = -1.0;
+    lift[5] = 1.0;
+    for _ in 0..6 {
+        env.step(&lift).unwrap();
+    }
+    assert!(env.state().unwrap().ee_to_rest() > 0.05);
+    put_at_gripper(&mut env, target);
+    let result = env.step(&grasp).unwrap();
+    assert!(env.state().unwrap().holding_target() && !result.terminated);
+    let mut release = STILL;
+    release[9] = -1.0;
+    let result = env.step(&release).unwrap();
+    assert!(env.state().unwrap().holding_target(), "Pick cannot release");
+    assert!(!result.terminated);
+    assert_eq!(result.observation.state[10], 1.0);
+}
+
+#[test]
+fn picking_a_wrong_object_fails_the_episode() {
+    let mut env = state_env(200);
+    env.reset(Some(5)).unwrap();
+    let state = env.state().unwrap();
+    let wrong = (0..state.grasp.objects.len()).find(|&i| i != state.target).unwrap();
+    put_at_gripper(&mut env, wrong);
+    let mut grasp = STILL;
+    grasp[9] = 1.0;
+    let result = env.step(&grasp).unwrap();
+    assert_eq!(result.info.failure, Some("picked a wrong object"));
+    assert!(result.terminated && !result.info.success);
+    assert!(result.reward < -0.9, "the wrong-pick penalty: {}", result.reward);
+}
+
+#[test]
+fn the_time_limit_truncates_without_terminating() {
+    let mut env = state_env(3);
+    env.reset(Some(6)).unwrap();
+    for step in 1..=3 {
+        let result = env.step(&STILL).unwrap();
+        assert!(!result.terminated);
+        assert_eq!(result.truncated, step == 3, "step {step}");
+    }
+}
+
+#[test]
+fn bad_actions_are_errors_and_the_environment_stays_usable() {
+    let mut env = state_env(200);
+    env.reset(Some(7)).unwrap();
+    let before = env.state().unwrap().data().qpos().to_vec();
+    let mut nan = STILL;
+    nan[4] = f32::NAN;
+    assert_eq!(env.step(&nan).unwrap_err().to_string(), "invalid action: action value 4 is NaN");
+    assert_eq!(env.step(&STILL[..9]).unwrap_err().to_string(), "invalid action: the action has 9 values, the action space has 10");
+    assert_eq!(env.state().unwrap().data().qpos(), before.as_slice(), "nothing moved");
+    assert!(env.step(&STILL).is_ok());
+}
+
+#[test]
+fn the_same_seed_gives_the_same_trajectory() {
+    let run = || {
+        let mut env = state_env(200);
+        let mut trace = vec![env.reset(Some(11)).unwrap().state];
+        for step in 0..10 {
+            let mut action = STILL;
+            action[0] = 0.5;
+            action[1] = if step % 2 == 0 { 0.3 } else { -0.3 };
+            action[2 + step % 7] = 0.8;
+            let result = env.step(&action).unwrap();
+            trace.push(result.observation.state);
+            trace.push(vec![result.reward as f32]);
+        }
+        trace
+    };
+    assert_eq!(run(), run());
+}
