@@ -255,6 +255,16 @@ impl Data {
             .collect()
     }
 
+    /// The translational Jacobian of site `id` (3 × nv, row-major): how the site's world position
+    /// moves per unit velocity of each dof, as of the last forward.
+    pub fn site_jacobian(&self, id: usize) -> Result<Vec<f64>, MujocoError> {
+        self.model.check_id(ObjKind::Site, id)?;
+        let mut jacp = vec![0.0; 3 * self.model.nv()];
+        // SAFETY: valid model, data and site id; jacp has 3 × nv entries; jacr may be null.
+        unsafe { ffi::mj_jacSite(self.model.as_ptr(), self.raw, jacp.as_mut_ptr(), std::ptr::null_mut(), id as i32) };
+        Ok(jacp)
+    }
+
     /// Number of active contacts after the last step or forward.
     pub fn contact_count(&self) -> usize {
         self.d().ncon as usize

@@ -240,6 +240,13 @@ impl Robot {
         }
     }
 
+    /// How the end-effector's world position moves per radian of each arm joint (3 × 7).
+    pub fn arm_jacobian(&self, data: &Data) -> Result<nalgebra::SMatrix<f64, 3, 7>, MujocoError> {
+        let full = data.site_jacobian(self.end_effector_site)?;
+        let nv = data.model().nv();
+        Ok(nalgebra::SMatrix::<f64, 3, 7>::from_fn(|row, col| full[row * nv + self.arm_dofs[col]]))
+    }
+
     /// The base pose (as of the last forward or step).
     pub fn base_pose(&self, data: &Data) -> Result<BasePose, MujocoError> {
         Ok(BasePose::from_isometry(&data.body_pose(self.base_body)?))

@@ -9,6 +9,7 @@ pub mod action;
 pub mod env;
 pub mod grasp;
 pub mod observation;
+pub mod oracle;
 pub mod pick;
 pub mod state;
 

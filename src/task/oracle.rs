@@ -1,0 +1,166 @@
+//! Scripted controllers with privileged state, speaking the policies' action interface. They
+//! prove that a subtask can be done and that its success check fires, and they are the first
+//! "method" the chaining runner evaluates.
+//!
+//! The Pick oracle: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
+//! object, turn to face it, bring the end-effector 8 cm above the object with damped
+//! least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above first; the
+//! abstract grasp reaches 15 cm), grasp, lift 20 cm, carry the object in a straight line to the
+//! rest position, then match the rest pose joint by joint.
+
+use nalgebra::{SMatrix, Vector3};
+
+use super::action::{ACTION_DIM, ARM_SCALE};
+use super::state::EnvState;
+use crate::robot::base::wrap_angle;
+use crate::scene::{Cell, DistanceField};
+
+/// Where the base should stand, from the object (m, in the plane): this close, or where the
+/// grid lets it come closest and up to a quarter metre beyond.
+const STANDOFF: std::ops::Range<f64> = 0.45..0.7;
+const STANDOFF_WIDTH: f64 = 0.25;
+/// Approach from above: first aim this high over the object, then descend.
+const HOVER: f64 = 0.25;
+/// Lift a grasped object this much before going back to rest.
+const LIFT: f64 = 0.2;
+/// Aim the end-effector this far above the object's centre (m).
+const ABOVE: f64 = 0.08;
+/// Grasp once the end-effector is this close to its aim (m).
+const CLOSE_ENOUGH: f64 = 0.04;
+/// Damping of the least-squares inverse kinematics.
+const LAMBDA: f64 = 0.05;
+
+#[derive(Debug, Clone)]
+pub struct PickOracle {
+    /// The standoff ring's geodesic field and its radii, made at the first drive.
+    field: Option<(DistanceField, std::ops::Range<f64>)>,
+    /// The end-effector has been over the object, so it may descend.
+    hovered: bool,
+    /// Where to lift the held object to before going back to rest, and whether it got there.
+    lift: Option<Vector3<f64>>,
+    lifted: bool,
+    lift_steps: usize,
+    /// Whether the base may move (the mobile variant) or must stay (stationary).
+    mobile: bool,
+}
+
+impl PickOracle {
+    pub fn new(mobile: bool) -> PickOracle {
+        PickOracle { field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, mobile }
+    }
+
+    /// The action for the current state.
+    pub fn act(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
+        let mut action = [0.0f32; ACTION_DIM];
+        let data = s.data();
+        if s.holding_target() {
+            // Lift the object clear of its neighbours, then back to rest, joint by joint.
+            let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
+            if !self.lifted {
+                let error = lift - s.ee_position();
+                self.lift_steps += 1;
+                if error.norm() < CLOSE_ENOUGH || self.lift_steps > 20 {
+                    self.lifted = true;
+                } else {
+                    return self.reach(s, error).unwrap_or(action);
+                }
+            }
+            // Carry it in a straight line to the rest position, then match the rest pose.
+            if let Ok(base) = data.body_pose(s.robot.base_body) {
+                let rest = base * nalgebra::Point3::from(s.rest_in_base);
+                let error = rest.coords - s.ee_position();
+                if error.norm() > CLOSE_ENOUGH {
+                    return self.reach(s, error).unwrap_or(action);
+                }
+            }
+            let q = s.robot.arm_positions(data);
+            for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
+                action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
+            }
+            return action;
+        }
+        let object = s.target_position();
+        let Ok(base) = s.robot.base_pose(data) else { return action };
+        let planar = (object.x - base.x).hypot(object.y - base.y);
+        if self.mobile && !self.standoff(s, object).contains(&planar) {
+            self.drive(s, base, object, &mut action);
+            return action;
+        }
+        let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
+        if self.mobile && facing.abs() > 0.15 {
+            action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
+            return action;
+        }
+        let hover = object + Vector3::new(0.0, 0.0, HOVER);
+        if (hover - s.ee_position()).norm() < CLOSE_ENOUGH {
+            self.hovered = true;
+        }
+        let aim = if self.hovered { object + Vector3::new(0.0, 0.0, ABOVE) } else { hover };
+        let error = aim - s.ee_position();
+        if self.hovered && error.norm() < CLOSE_ENOUGH {
+            action[9] = 1.0;
+            return action;
+        }
+        self.reach(s, error).unwrap_or(action)
+    }
+
+    /// An arm action that moves the end-effector along `error` (at most 5 cm per step), by damped
+    /// least squares on the Jacobian.
+    fn reach(&self, s: &EnvState, error: Vector3<f64>) -> Option<[f32; ACTION_DIM]> {
+        let jacobian = s.robot.arm_jacobian(s.data()).ok()?;
+        let step = error.cap_magnitude(0.05);
+        let jjt = jacobian * jacobian.transpose() + SMatrix::<f64, 3, 3>::identity() * LAMBDA * LAMBDA;
+        let dq = jacobian.transpose() * jjt.try_inverse()? * step;
+        let mut action = [0.0f32; ACTION_DIM];
+        for j in 0..7 {
+            action[2 + j] = (dq[j] / ARM_SCALE).clamp(-1.0, 1.0) as f32;
+        }
+        Some(action)
+    }
+
+    /// The radii of the ring the base should stand in, and its distance field.
+    fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, std::ops::Range<f64>) {
+        self.field.get_or_insert_with(|| {
+            let grid = &s.grid;
+            let planar = |c: &Cell| {
+                let [x, y] = grid.center(*c);
+                (x - object.x).hypot(y - object.y)
+            };
+            let closest = grid.cells_within(object.x, object.y, 2.5).iter().map(planar).fold(f64::INFINITY, f64::min);
+            let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
+            let ring: Vec<Cell> = grid.cells_within(object.x, object.y, radii.end - 0.03).into_iter().filter(|c| planar(c) >= radii.start).collect();
+            (grid.distances_from(&ring), radii)
+        })
+    }
+
+    fn standoff(&mut self, s: &EnvState, object: Vector3<f64>) -> std::ops::Range<f64> {
+        self.ring(s, object).1.clone()
+    }
+
+    /// Follows the geodesic field toward the ring of cells at the standoff distance.
+    fn drive(&mut self, s: &EnvState, base: crate::robot::BasePose, object: Vector3<f64>, action: &mut [f32; ACTION_DIM]) {
+        let grid = &s.grid;
+        let field = &self.ring(s, object).0;
+        let Some(here) = grid.cell_at(base.x, base.y) else { return };
+        // Head for the lowest cell two cells away, a short look-ahead along the field.
+        let mut best = (field.at(here), here);
+        for dr in -2isize..=2 {
+            for dc in -2isize..=2 {
+                let (c, r) = (here.0 as isize + dc, here.1 as isize + dr);
+                if c < 0 || r < 0 || c as usize >= grid.cols || r as usize >= grid.rows {
+                    continue;
+                }
+                let cell = (c as usize, r as usize);
+                if grid.is_navigable(cell) && field.at(cell) < best.0 {
+                    best = (field.at(cell), cell);
+                }
+            }
+        }
+        let [tx, ty] = grid.center(best.1);
+        let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
+        action[1] = (heading * 2.0).clamp(-1.0, 1.0) as f32;
+        if heading.abs() < 0.5 {
+            action[0] = 0.7;
+        }
+    }
+}
