@@ -1,0 +1,82 @@
+//! Environment steps per second (`cargo bench --bench env`): the Pick environment with the
+//! paper's observations (two 128×128 depth images + state) and with state only, on 1 and 2
+//! threads (one environment per thread, each its own renderer), and where one step's time goes
+//! (physics: the control step's four MuJoCo steps, grasp and base; observation: rendering and
+//! the state sensors; the rest: action checks, reward, success and failure).
+
+use std::path::Path;
+use std::time::Instant;
+
+use m3::task::{EnvConfig, RearrangeEnv};
+
+const STEPS: usize = 300;
+
+fn config(depth: bool) -> EnvConfig {
+    let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    if !depth {
+        config.observation.sensors.retain(|s| !matches!(s, m3::task::Sensor::HeadDepth | m3::task::Sensor::ArmDepth));
+    }
+    config.max_steps = 100_000;
+    config
+}
+
+/// A fixed pseudo-random action sequence (arm and base wiggle; no grasp).
+fn action(t: usize) -> [f32; 10] {
+    let mut a = [0.0f32; 10];
+    for (i, v) in a.iter_mut().enumerate().take(9) {
+        *v = (((t * 7 + i * 13) % 17) as f32 / 8.0 - 1.0) * 0.5;
+    }
+    a
+}
+
+const WARM_UP: usize = 30;
+
+/// Per step, in seconds: (whole `env.step`, its physics, its observation), for one environment
+/// on this thread, after a warm-up (llvmpipe compiles its shaders on the first frames).
+fn run(depth: bool, seed: u64) -> (f64, f64, f64) {
+    let config = config(depth);
+    let observation = config.observation.clone();
+    let mut env = RearrangeEnv::new(config).unwrap();
+    env.reset(Some(seed)).unwrap();
+    let mut renderer = if depth { Some(m3::mujoco::Renderer::new(&env.state().unwrap().scene.model).unwrap()) } else { None };
+    for t in 0..WARM_UP {
+        env.step(&action(t)).unwrap();
+    }
+    let start = Instant::now();
+    for t in 0..STEPS {
+        env.step(&action(t)).unwrap();
+    }
+    let whole = start.elapsed().as_secs_f64() / STEPS as f64;
+    // The same steps again, their two big parts timed apart.
+    let (mut physics, mut render) = (0.0, 0.0);
+    for t in 0..STEPS {
+        let parsed = m3::task::Action::from_normalized(&action(t), 1.5).unwrap();
+        let state = env.state_mut().unwrap();
+        let clock = Instant::now();
+        state.control_step(&parsed, m3::task::GripperMask::NoRelease).unwrap();
+        physics += clock.elapsed().as_secs_f64();
+        let clock = Instant::now();
+        observation.observe(state, renderer.as_mut()).unwrap();
+        render += clock.elapsed().as_secs_f64();
+    }
+    (whole, physics / STEPS as f64, render / STEPS as f64)
+}
+
+fn main() {
+    println!("| observations | threads | env steps/s (aggregate) | physics ms/step | observation ms/step | rest ms/step |");
+    println!("|---|---|---|---|---|---|");
+    for depth in [true, false] {
+        let label = if depth { "2 × 128² depth + state" } else { "state only" };
+        for threads in [1u64, 2] {
+            let results: Vec<(f64, f64, f64)> = std::thread::scope(|s| {
+                let handles: Vec<_> = (0..threads).map(|i| s.spawn(move || run(depth, 1 + i))).collect();
+                handles.into_iter().map(|h| h.join().unwrap()).collect()
+            });
+            let n = results.len() as f64;
+            let rate: f64 = results.iter().map(|r| 1.0 / r.0).sum();
+            let mean = |f: fn(&(f64, f64, f64)) -> f64| results.iter().map(f).sum::<f64>() / n * 1e3;
+            let (whole, physics, render) = (mean(|r| r.0), mean(|r| r.1), mean(|r| r.2));
+            println!("| {label} | {threads} | {rate:.0} | {physics:.2} | {render:.2} | {:.2} |", (whole - physics - render).max(0.0));
+        }
+    }
+}
