@@ -5,8 +5,9 @@
 //! The Pick oracle: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
 //! object, turn to face it, bring the end-effector 8 cm above the object with damped
 //! least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above first; the
-//! abstract grasp reaches 15 cm), grasp, lift 20 cm, carry the object in a straight line to the
-//! rest position, then match the rest pose joint by joint.
+//! abstract grasp reaches 15 cm), grasp, lift 20 cm, back the base away (mobile), carry the
+//! object in a straight line to the rest position, then match the rest pose joint by joint. The
+//! base stands in front of the receptacle's furniture where the grid allows.
 
 use nalgebra::{SMatrix, Vector3};
 
@@ -17,12 +18,18 @@ use crate::scene::{Cell, DistanceField};
 
 /// Where the base should stand, from the object (m, in the plane): this close, or where the
 /// grid lets it come closest and up to a quarter metre beyond.
-const STANDOFF: std::ops::Range<f64> = 0.45..0.7;
+const STANDOFF: std::ops::Range<f64> = 0.55..0.8;
 const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
 /// Lift a grasped object this much before going back to rest.
 const LIFT: f64 = 0.2;
+/// Then back the base away until it stands this far (in the plane) from where it grasped, or
+/// for at most so many steps (a wall may stand behind).
+const BACK_OFF: f64 = 1.0;
+const MAX_BACK_STEPS: usize = 15;
+/// Steps to carry the object toward the rest position before matching the rest pose instead.
+const MAX_CARRY_STEPS: usize = 40;
 /// Aim the end-effector this far above the object's centre (m).
 const ABOVE: f64 = 0.08;
 /// Grasp once the end-effector is this close to its aim (m).
@@ -40,13 +47,15 @@ pub struct PickOracle {
     lift: Option<Vector3<f64>>,
     lifted: bool,
     lift_steps: usize,
+    back_steps: usize,
+    carry_steps: usize,
     /// Whether the base may move (the mobile variant) or must stay (stationary).
     mobile: bool,
 }
 
 impl PickOracle {
     pub fn new(mobile: bool) -> PickOracle {
-        PickOracle { field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, mobile }
+        PickOracle { field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
     }
 
     /// The action for the current state.
@@ -65,8 +74,22 @@ impl PickOracle {
                     return self.reach(s, error).unwrap_or(action);
                 }
             }
-            // Carry it in a straight line to the rest position, then match the rest pose.
-            if let Ok(base) = data.body_pose(s.robot.base_body) {
+            // Back away from the furniture (mobile), so that the object clears it at rest height.
+            if self.mobile {
+                if let Ok(base) = s.robot.base_pose(data) {
+                    let grasped = self.lift.unwrap_or_default();
+                    if (grasped.x - base.x).hypot(grasped.y - base.y) < BACK_OFF && self.back_steps < MAX_BACK_STEPS {
+                        self.back_steps += 1;
+                        let mut back = [0.0f32; ACTION_DIM];
+                        back[0] = -0.6;
+                        return back;
+                    }
+                }
+            }
+            // Carry it in a straight line to the rest position (unless that makes no headway),
+            // then match the rest pose.
+            self.carry_steps += 1;
+            if let (Ok(base), true) = (data.body_pose(s.robot.base_body), self.carry_steps <= MAX_CARRY_STEPS) {
                 let rest = base * nalgebra::Point3::from(s.rest_in_base);
                 let error = rest.coords - s.ee_position();
                 if error.norm() > CLOSE_ENOUGH {
@@ -81,8 +104,7 @@ impl PickOracle {
         }
         let object = s.target_position();
         let Ok(base) = s.robot.base_pose(data) else { return action };
-        let planar = (object.x - base.x).hypot(object.y - base.y);
-        if self.mobile && !self.standoff(s, object).contains(&planar) {
+        if self.mobile && !self.in_ring(s, base, object) {
             self.drive(s, base, object, &mut action);
             return action;
         }
@@ -126,15 +148,28 @@ impl PickOracle {
                 let [x, y] = grid.center(*c);
                 (x - object.x).hypot(y - object.y)
             };
-            let closest = grid.cells_within(object.x, object.y, 2.5).iter().map(planar).fold(f64::INFINITY, f64::min);
+            // Stand in front of the furniture (its +x side), not behind a chair's back or a TV,
+            // where the grid allows.
+            let front = s.apartment.receptacle(&s.target_receptacle).map(|r| r.body_frame);
+            let in_front = |c: &Cell| {
+                let [x, y] = grid.center(*c);
+                front.is_none_or(|f| f.inverse_transform_point(&nalgebra::Point3::new(x, y, 0.0)).x > 0.0)
+            };
+            let near: Vec<Cell> = grid.cells_within(object.x, object.y, 2.5);
+            let preferred: Vec<Cell> = near.iter().copied().filter(in_front).collect();
+            let candidates = if preferred.is_empty() { near } else { preferred };
+            let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
             let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
-            let ring: Vec<Cell> = grid.cells_within(object.x, object.y, radii.end - 0.03).into_iter().filter(|c| planar(c) >= radii.start).collect();
+            let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
             (grid.distances_from(&ring), radii)
         })
     }
 
-    fn standoff(&mut self, s: &EnvState, object: Vector3<f64>) -> std::ops::Range<f64> {
-        self.ring(s, object).1.clone()
+    /// The base stands on a ring cell (where the ring's geodesic field is zero).
+    fn in_ring(&mut self, s: &EnvState, base: crate::robot::BasePose, object: Vector3<f64>) -> bool {
+        let here = s.grid.cell_at(base.x, base.y);
+        let field = &self.ring(s, object).0;
+        here.is_some_and(|c| field.at(c) == 0.0)
     }
 
     /// Follows the geodesic field toward the ring of cells at the standoff distance.
@@ -159,8 +194,8 @@ impl PickOracle {
         let [tx, ty] = grid.center(best.1);
         let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
         action[1] = (heading * 2.0).clamp(-1.0, 1.0) as f32;
-        if heading.abs() < 0.5 {
-            action[0] = 0.7;
+        if heading.abs() < 0.6 {
+            action[0] = (heading.cos() * 2.0 - 1.0).clamp(0.0, 1.0) as f32;
         }
     }
 }

@@ -31,6 +31,10 @@ pub struct EnvState {
     pub scene: EpisodeScene,
     pub robot: Robot,
     pub grid: NavGrid,
+    /// The apartment (furniture, receptacles), for privileged controllers.
+    pub apartment: Apartment,
+    /// The receptacle the target stands on at the start.
+    pub target_receptacle: String,
     pub grasp: Grasp,
     /// Index (into the grasp's objects, which follow the episode's objects) of the target.
     pub target: usize,
@@ -63,7 +67,9 @@ impl EnvState {
         Ok(EnvState {
             scene,
             robot,
-            grid: apartment.grid,
+            grid: apartment.grid.clone(),
+            target_receptacle: episode.objects[target].receptacle.clone(),
+            apartment,
             grasp: Grasp::new(objects),
             target,
             goal,
