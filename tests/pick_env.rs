@@ -184,7 +184,7 @@ fn the_same_seed_gives_the_same_trajectory() {
 fn the_pick_oracle_succeeds_and_the_success_check_fires() {
     use m3::task::oracle::PickOracle;
     // Ten fixed starts of the mobile variant; the oracle is deterministic, so is the count
-    // (10 of 10 when this test was written; 90 of 100 over seeds 0–99, see BENCHMARKS.md).
+    // (9 of 10 when this test was written; 90 of 100 over seeds 0–99, see BENCHMARKS.md).
     let mut env = RearrangeEnv::new(EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap()).unwrap();
     let mut successes = 0;
     for seed in 0..10 {
