@@ -7,8 +7,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::ProgressBar;
-use m3::task::oracle::PickOracle;
-use m3::task::{EnvConfig, InitialState, RearrangeEnv};
+use m3::task::oracle::{Oracle, OracleTask};
+use m3::task::{EnvConfig, InitialState, RearrangeEnv, SubtaskConfig};
 
 #[derive(Parser, Debug)]
 #[command(about = "Run the oracle of a skill config on sampled initial states and report its success rate")]
@@ -27,13 +27,17 @@ struct Args {
 fn run(args: &Args) -> m3::cli::Outcome {
     let config = EnvConfig::from_file(&args.config)?;
     let mobile = config.initial_state == InitialState::Mobile;
+    let task = match config.subtask {
+        SubtaskConfig::Pick(_) => OracleTask::Pick,
+        SubtaskConfig::Place(_) => OracleTask::Place,
+    };
     let mut env = RearrangeEnv::new(config)?;
     let bar = ProgressBar::new(args.runs as u64);
     let (mut successes, mut steps) = (0, 0);
     let mut endings: BTreeMap<String, usize> = BTreeMap::new();
     for i in 0..args.runs {
         env.reset(Some(args.seed + i as u64))?;
-        let mut oracle = PickOracle::new(mobile);
+        let mut oracle = Oracle::new(task, mobile);
         loop {
             let action = oracle.act(env.state().expect("reset made a state"));
             let result = env.step(&action)?;

@@ -265,6 +265,14 @@ impl Data {
         Ok(jacp)
     }
 
+    /// The model's user numbers in this data (`<size nuserdata>`): MuJoCo never touches them;
+    /// the contact filter of `guard.c` reads the first two.
+    pub fn userdata_mut(&mut self) -> &mut [f64] {
+        let n = self.model.raw().nuserdata as usize;
+        // SAFETY: userdata has nuserdata entries, uniquely borrowed.
+        unsafe { std::slice::from_raw_parts_mut(self.d_mut().userdata, n) }
+    }
+
     /// Number of active contacts after the last step or forward.
     pub fn contact_count(&self) -> usize {
         self.d().ncon as usize

@@ -44,9 +44,36 @@ static void on_warning(const char* msg) {
   warning_count++;
 }
 
+// Contact filter: MuJoCo 2.2's own rules (bodies welded together never touch; a body does not
+// touch its parent unless one of them is welded to the world, or the model disables the parent
+// filter; contype/conaffinity bitmasks), plus one per-simulation rule. A model with two user
+// numbers (<size nuserdata="2"/>) names in them, per mjData, a held body and a robot's root body
+// (each id + 1, 0 for none): the held body then does not touch the robot that holds it. MuJoCo 2.2
+// keeps contype in the shared mjModel, so this is the one place a per-environment grasp can
+// switch collisions off.
+static int contact_filter(const mjModel* m, mjData* d, int g1, int g2) {
+  int b1 = m->geom_bodyid[g1], b2 = m->geom_bodyid[g2];
+  int w1 = m->body_weldid[b1], w2 = m->body_weldid[b2];
+  if (w1 == w2) return 1;
+  int p1 = m->body_weldid[m->body_parentid[w1]], p2 = m->body_weldid[m->body_parentid[w2]];
+  if (!(m->opt.disableflags & mjDSBL_FILTERPARENT) && w1 && w2 && (w1 == p2 || w2 == p1)) return 1;
+  if (!((m->geom_contype[g1] & m->geom_conaffinity[g2]) || (m->geom_contype[g2] & m->geom_conaffinity[g1]))) {
+    return 1;
+  }
+  if (m->nuserdata >= 2) {
+    int held = (int)d->userdata[0] - 1, robot = (int)d->userdata[1] - 1;
+    if (held >= 0 && robot >= 0) {
+      int r1 = m->body_rootid[b1], r2 = m->body_rootid[b2];
+      if ((b1 == held && r2 == robot) || (b2 == held && r1 == robot)) return 1;
+    }
+  }
+  return 0;
+}
+
 void m3_install_handlers(void) {
   mju_user_error = on_error;
   mju_user_warning = on_warning;
+  mjcb_contactfilter = contact_filter;
 }
 
 const char* m3_last_error(void) { return error_message; }

@@ -145,7 +145,9 @@ impl Apartment {
             // mjData, and zeroing it dominated episode generation. Measured with 25 objects at
             // rest: ~120 contacts, ~370 constraint rows, 137k stack numbers; these sizes leave
             // 2.5–7× headroom (a step that still runs out is an error, not a crash).
-            .child(Element::new("size").attr("nconmax", "300").attr("njmax", "1000").attr("nstack", "1000000"))
+            .child(Element::new("size").attr("nconmax", "300").attr("njmax", "1000").attr("nstack", "1000000")
+                    // Per-simulation collision switches for the grasp (see mujoco/guard.c).
+                    .attr("nuserdata", "2"))
             .child(
                 Element::new("visual")
                     .child(Element::new("map").attr("znear", "0.005").attr("zfar", "5"))

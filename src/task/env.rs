@@ -11,8 +11,8 @@ use serde::Deserialize;
 
 use super::action::{Action, GripperMask};
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
-use super::pick::{self, Distances, PickConfig};
-use super::state::EnvState;
+use super::state::{Distances, EnvState};
+use super::subtask::SubtaskConfig;
 use super::TaskError;
 use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
@@ -61,10 +61,8 @@ pub struct EnvConfig {
     /// Base velocity per unit of action (1.5 for manipulation skills).
     #[serde(default = "default_base_scale")]
     pub base_scale: f64,
-    #[serde(default = "default_mask")]
-    pub gripper: GripperMask,
-    #[serde(default)]
-    pub reward: PickConfig,
+    /// Which subtask, with its reward coefficients and thresholds (the paper's by default).
+    pub subtask: SubtaskConfig,
     pub observation: ObservationConfig,
 }
 
@@ -76,9 +74,6 @@ fn default_max_steps() -> usize {
 }
 fn default_base_scale() -> f64 {
     1.5
-}
-fn default_mask() -> GripperMask {
-    GripperMask::NoRelease
 }
 
 impl EnvConfig {
@@ -139,7 +134,7 @@ impl RearrangeEnv {
             rng: ChaCha8Rng::seed_from_u64(0),
             state: None,
             renderer: None,
-            before: Distances { ee_to_target: 0.0, ee_to_rest: 0.0 },
+            before: Distances::default(),
             done: true,
         })
     }
@@ -197,10 +192,14 @@ impl RearrangeEnv {
             let index = episode.objects.iter().position(|o| o.name == target.object).ok_or_else(|| {
                 TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
             })?;
-            let goal = Vector3::from(target.start);
+            let goal = self.config.subtask.goal(target);
             let apartment = crate::scene::Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
             let Some(base) = self.sample_base(&apartment.grid, goal) else { continue };
-            let mut state = EnvState::new(&episode, base, index, goal)?;
+            let mut state = EnvState::new(&episode, base, index, goal, self.config.subtask.receptacle(target))?;
+            if self.config.subtask.starts_holding() {
+                let ee = state.robot.end_effector(state.data())?;
+                state.grasp.attach(index, &mut state.scene.data, &ee)?;
+            }
             // A start must be collision-free: one still control step with no contact force.
             let still = Action::from_normalized(&[0.0; super::action::ACTION_DIM], 0.0)?;
             state.control_step(&still, GripperMask::NoRelease)?;
@@ -228,18 +227,22 @@ impl RearrangeEnv {
             return Err(TaskError::State("the episode has ended: call reset".into()));
         }
         let state = self.state.as_mut().expect("reset made a state");
-        let events = state.control_step(&action, self.config.gripper)?;
-        let reward_config = &self.config.reward;
-        let reward = pick::reward(reward_config, &self.before, state, &events);
-        let success = pick::success(reward_config, state);
-        let failure = pick::failure(reward_config, state, &events);
+        let (reward, success, failure, events) = match state.control_step(&action, self.config.subtask.gripper_mask()) {
+            Ok(events) => {
+                let judgement = self.config.subtask.judge(&self.before, state, &events);
+                (judgement.reward, judgement.success, judgement.failure, events)
+            }
+            // MuJoCo reset the state: the episode cannot go on, and learning goes on without it.
+            Err(TaskError::Diverged(_)) => (0.0, false, Some("the simulation diverged"), Default::default()),
+            Err(e) => return Err(e),
+        };
         self.before = Distances::of(state);
         let terminated = success || failure.is_some();
         let truncated = !terminated && state.steps >= self.config.max_steps;
         self.done = terminated || truncated;
         let info = StepInfo {
             success,
-            failure: failure.map(|f| f.name()),
+            failure,
             force: state.force,
             accumulated_force: state.accumulated_force,
             base_blocked: events.base_blocked,

@@ -1,8 +1,10 @@
 //! The abstract ("magic") grasp of Habitat 2.0: a grasp command snaps the closest graspable
 //! object within reach to the end-effector, and it then follows the gripper rigidly until
 //! released. The held object is moved kinematically before every physics step (its free joint
-//! set, its velocity zeroed), so it still pushes what it meets; the shared MuJoCo model is not
-//! changed (welds would need a model per environment in MuJoCo 2.2).
+//! set, its velocity zeroed), so it still pushes what it meets, but it does not touch the robot
+//! holding it: the contact filter in `mujoco/guard.c` reads the held body from the simulation's
+//! user numbers. The shared MuJoCo model is not changed (welds would need a model per
+//! environment in MuJoCo 2.2).
 
 use nalgebra::{Isometry3, UnitQuaternion};
 
@@ -70,13 +72,26 @@ impl Grasp {
             }
         }
         let Some((index, _, pose)) = best else { return Ok(None) };
-        self.held = Some(Held { index, rotation: end_effector.rotation.inverse() * pose.rotation });
-        self.follow(data, end_effector);
+        self.hold(index, pose.rotation, data, end_effector);
         Ok(Some(index))
     }
 
-    pub fn release(&mut self) {
+    fn hold(&mut self, index: usize, rotation: UnitQuaternion<f64>, data: &mut Data, end_effector: &Isometry3<f64>) {
+        self.held = Some(Held { index, rotation: end_effector.rotation.inverse() * rotation });
+        set_held_body(data, Some(self.objects[index].body));
+        self.follow(data, end_effector);
+    }
+
+    /// Puts object `index` in the gripper, whatever its distance (a skill that starts holding).
+    pub fn attach(&mut self, index: usize, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<(), MujocoError> {
+        let pose = data.body_pose(self.objects[index].body)?;
+        self.hold(index, pose.rotation, data, end_effector);
+        Ok(())
+    }
+
+    pub fn release(&mut self, data: &mut Data) {
         self.held = None;
+        set_held_body(data, None);
     }
 
     /// Puts the held object at the end-effector (call before each physics step).
@@ -85,5 +100,19 @@ impl Grasp {
             let pose = Isometry3::from_parts(end_effector.translation, end_effector.rotation * held.rotation);
             self.objects[held.index].set_pose(data, &pose);
         }
+    }
+}
+
+/// Tells the contact filter which body is held (user number 0 holds its id + 1).
+fn set_held_body(data: &mut Data, body: Option<usize>) {
+    if let Some(slot) = data.userdata_mut().first_mut() {
+        *slot = body.map_or(0.0, |b| (b + 1) as f64);
+    }
+}
+
+/// Tells the contact filter whose robot holds things (user number 1 holds its root body + 1).
+pub fn set_holding_robot(data: &mut Data, robot_root: usize) {
+    if let Some(slot) = data.userdata_mut().get_mut(1) {
+        *slot = (robot_root + 1) as f64;
     }
 }

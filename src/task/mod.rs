@@ -1,9 +1,10 @@
 //! The rearrangement environment (Gymnasium's contract) and the skills' subtasks.
 //!
 //! Built so far: the continuous action space with per-skill gripper masks, the abstract grasp,
-//! collision forces, config-chosen observations (state sensors and depth), and the Pick
-//! subtask with stationary and mobile initial states. The other subtasks, navigation's discrete
-//! actions, the laser scan, the vector environment and the oracles are still to come.
+//! collision forces, config-chosen observations (state sensors and depth), the Pick and Place
+//! subtasks with stationary and mobile initial states, and the Pick oracle. The drawer, fridge
+//! and navigation subtasks, navigation's discrete actions, the laser scan, the vector
+//! environment and the other oracles are still to come.
 
 pub mod action;
 pub mod env;
@@ -11,10 +12,13 @@ pub mod grasp;
 pub mod observation;
 pub mod oracle;
 pub mod pick;
+pub mod place;
 pub mod state;
+pub mod subtask;
 
 pub use action::{Action, GripperMask};
 pub use env::{EnvConfig, InitialState, RearrangeEnv, StepResult};
+pub use subtask::SubtaskConfig;
 pub use observation::{Observation, ObservationSpace, Sensor};
 
 #[derive(Debug, thiserror::Error)]

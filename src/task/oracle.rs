@@ -2,12 +2,13 @@
 //! prove that a subtask can be done and that its success check fires, and they are the first
 //! "method" the chaining runner evaluates.
 //!
-//! The Pick oracle: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
-//! object, turn to face it, bring the end-effector 8 cm above the object with damped
+//! The Pick and Place oracles: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
+//! object (or goal), turn to face it, bring the end-effector 8 cm above the object with damped
 //! least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above first; the
-//! abstract grasp reaches 15 cm), grasp, lift 20 cm, back the base away (mobile), carry the
-//! object in a straight line to the rest position, then match the rest pose joint by joint. The
-//! base stands in front of the receptacle's furniture where the grid allows.
+//! abstract grasp reaches 15 cm), grasp (Pick) or release 3 cm above the goal (Place), lift
+//! 20 cm, back the base away (mobile), move in a straight line to the rest position, then match
+//! the rest pose joint by joint. The base stands in front of the receptacle's furniture where the
+//! grid allows.
 
 use nalgebra::{SMatrix, Vector3};
 
@@ -32,13 +33,23 @@ const MAX_BACK_STEPS: usize = 15;
 const MAX_CARRY_STEPS: usize = 40;
 /// Aim the end-effector this far above the object's centre (m).
 const ABOVE: f64 = 0.08;
+/// Release a carried object with its centre this far above its goal (m): it drops onto it.
+const PLACE_ABOVE: f64 = 0.03;
 /// Grasp once the end-effector is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.04;
 /// Damping of the least-squares inverse kinematics.
 const LAMBDA: f64 = 0.05;
 
+/// Which subtask an oracle does.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OracleTask {
+    Pick,
+    Place,
+}
+
 #[derive(Debug, Clone)]
-pub struct PickOracle {
+pub struct Oracle {
+    task: OracleTask,
     /// The standoff ring's geodesic field and its radii, made at the first drive.
     field: Option<(DistanceField, std::ops::Range<f64>)>,
     /// The end-effector has been over the object, so it may descend.
@@ -53,17 +64,26 @@ pub struct PickOracle {
     mobile: bool,
 }
 
-impl PickOracle {
-    pub fn new(mobile: bool) -> PickOracle {
-        PickOracle { field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
+impl Oracle {
+    pub fn new(task: OracleTask, mobile: bool) -> Oracle {
+        Oracle { task, field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
     }
 
     /// The action for the current state.
     pub fn act(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
+        let done_with_object = match self.task {
+            OracleTask::Pick => s.holding_target(),
+            OracleTask::Place => s.grasp.held().is_none(),
+        };
+        if done_with_object { self.return_to_rest(s) } else { self.work(s) }
+    }
+
+    /// Lift (the held object, or the emptied gripper) clear of the furniture, back away, then
+    /// back to rest: in a straight line, then joint by joint.
+    fn return_to_rest(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
         let mut action = [0.0f32; ACTION_DIM];
         let data = s.data();
-        if s.holding_target() {
-            // Lift the object clear of its neighbours, then back to rest, joint by joint.
+        {
             let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
             if !self.lifted {
                 let error = lift - s.ee_position();
@@ -100,9 +120,18 @@ impl PickOracle {
             for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
                 action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
             }
-            return action;
+            action
         }
-        let object = s.target_position();
+    }
+
+    /// Go to where the object is (Pick) or goes (Place), reach from above, grasp or release.
+    fn work(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
+        let mut action = [0.0f32; ACTION_DIM];
+        let data = s.data();
+        let object = match self.task {
+            OracleTask::Pick => s.target_position(),
+            OracleTask::Place => s.goal,
+        };
         let Ok(base) = s.robot.base_pose(data) else { return action };
         if self.mobile && !self.in_ring(s, base, object) {
             self.drive(s, base, object, &mut action);
@@ -117,10 +146,14 @@ impl PickOracle {
         if (hover - s.ee_position()).norm() < CLOSE_ENOUGH {
             self.hovered = true;
         }
-        let aim = if self.hovered { object + Vector3::new(0.0, 0.0, ABOVE) } else { hover };
+        let above = match self.task {
+            OracleTask::Pick => ABOVE,
+            OracleTask::Place => PLACE_ABOVE,
+        };
+        let aim = if self.hovered { object + Vector3::new(0.0, 0.0, above) } else { hover };
         let error = aim - s.ee_position();
         if self.hovered && error.norm() < CLOSE_ENOUGH {
-            action[9] = 1.0;
+            action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
         self.reach(s, error).unwrap_or(action)
@@ -150,7 +183,7 @@ impl PickOracle {
             };
             // Stand in front of the furniture (its +x side), not behind a chair's back or a TV,
             // where the grid allows.
-            let front = s.apartment.receptacle(&s.target_receptacle).map(|r| r.body_frame);
+            let front = s.apartment.receptacle(&s.work_receptacle).map(|r| r.body_frame);
             let in_front = |c: &Cell| {
                 let [x, y] = grid.center(*c);
                 front.is_none_or(|f| f.inverse_transform_point(&nalgebra::Point3::new(x, y, 0.0)).x > 0.0)

@@ -9,7 +9,7 @@
 
 use serde::Deserialize;
 
-use super::state::{EnvState, StepEvents};
+use super::state::{Distances, EnvState, StepEvents};
 
 /// The coefficients and thresholds of Pick, all config.
 #[derive(Debug, Clone, Deserialize)]
@@ -110,17 +110,4 @@ pub fn reward(config: &PickConfig, before: &Distances, s: &EnvState, events: &St
         None => {}
     }
     r - config.slack
-}
-
-/// The distances the reward differences.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Distances {
-    pub ee_to_target: f64,
-    pub ee_to_rest: f64,
-}
-
-impl Distances {
-    pub fn of(s: &EnvState) -> Distances {
-        Distances { ee_to_target: s.ee_to_target(), ee_to_rest: s.ee_to_rest() }
-    }
 }

@@ -27,14 +27,28 @@ pub struct StepEvents {
     pub base_blocked: bool,
 }
 
+/// The distances the rewards difference from one step to the next.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Distances {
+    pub ee_to_target: f64,
+    pub ee_to_rest: f64,
+    pub target_to_goal: f64,
+}
+
+impl Distances {
+    pub fn of(s: &EnvState) -> Distances {
+        Distances { ee_to_target: s.ee_to_target(), ee_to_rest: s.ee_to_rest(), target_to_goal: s.target_to_goal() }
+    }
+}
+
 pub struct EnvState {
     pub scene: EpisodeScene,
     pub robot: Robot,
     pub grid: NavGrid,
     /// The apartment (furniture, receptacles), for privileged controllers.
     pub apartment: Apartment,
-    /// The receptacle the target stands on at the start.
-    pub target_receptacle: String,
+    /// The receptacle the skill works at (the target's start for Pick, its goal for Place).
+    pub work_receptacle: String,
     pub grasp: Grasp,
     /// Index (into the grasp's objects, which follow the episode's objects) of the target.
     pub target: usize,
@@ -55,11 +69,12 @@ pub struct EnvState {
 
 impl EnvState {
     /// The episode's scene with the robot at `base`, its arm at rest, and object `target` as the
-    /// target with goal `goal`.
-    pub fn new(episode: &Episode, base: BasePose, target: usize, goal: Vector3<f64>) -> Result<EnvState, TaskError> {
+    /// target with goal `goal` on `work_receptacle`.
+    pub fn new(episode: &Episode, base: BasePose, target: usize, goal: Vector3<f64>, work_receptacle: &str) -> Result<EnvState, TaskError> {
         let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
-        let scene = episode.load_scene(Some(base))?;
+        let mut scene = episode.load_scene(Some(base))?;
         let robot = scene.robot.clone().expect("the scene was built with the robot");
+        super::grasp::set_holding_robot(&mut scene.data, robot.base_body);
         let model = &scene.model;
         let objects = episode.objects.iter().map(|o| Graspable::bind(model, &o.name)).collect::<Result<_, _>>()?;
         let robot_bodies = (0..model.nbody()).map(|b| model.body_root(b).is_ok_and(|root| root == robot.base_body)).collect();
@@ -68,7 +83,7 @@ impl EnvState {
             scene,
             robot,
             grid: apartment.grid.clone(),
-            target_receptacle: episode.objects[target].receptacle.clone(),
+            work_receptacle: work_receptacle.to_string(),
             apartment,
             grasp: Grasp::new(objects),
             target,
@@ -101,6 +116,11 @@ impl EnvState {
 
     pub fn ee_to_target(&self) -> f64 {
         (self.ee_position() - self.target_position()).norm()
+    }
+
+    /// Distance from the target object to the goal.
+    pub fn target_to_goal(&self) -> f64 {
+        (self.target_position() - self.goal).norm()
     }
 
     /// Distance from the end-effector to its rest position (both in the base frame).
@@ -138,7 +158,7 @@ impl EnvState {
                 events.picked = self.grasp.grasp(data, &ee)?;
             }
             Some(index) if action.gripper < 0.0 && mask != GripperMask::NoRelease => {
-                self.grasp.release();
+                self.grasp.release(data);
                 events.released = Some(index);
             }
             _ => {}
