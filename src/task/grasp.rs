@@ -1,6 +1,6 @@
 //! The abstract ("magic") grasp of Habitat 2.0: a grasp command snaps the closest graspable
-//! object within reach to the end-effector, and it then follows the gripper rigidly until
-//! released. The held object is moved kinematically before every physics step (its free joint
+//! object within reach to the end-effector, and it then follows the end-effector until released
+//! (keeping its orientation in the world). The held object is moved kinematically before every physics step (its free joint
 //! set, its velocity zeroed), so it still pushes what it meets, but it does not touch the robot
 //! holding it: the contact filter in `mujoco/guard.c` reads the held body from the simulation's
 //! user numbers. The shared MuJoCo model is not changed (welds would need a model per
@@ -40,7 +40,8 @@ impl Graspable {
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Held {
     index: usize,
-    /// The object's orientation in the end-effector frame (its position is the end-effector's).
+    /// The object's orientation in the world: a held object keeps it (its position is the
+    /// end-effector's), so it is put down as it was picked up, upright, however the wrist turns.
     rotation: UnitQuaternion<f64>,
 }
 
@@ -77,7 +78,7 @@ impl Grasp {
     }
 
     fn hold(&mut self, index: usize, rotation: UnitQuaternion<f64>, data: &mut Data, end_effector: &Isometry3<f64>) {
-        self.held = Some(Held { index, rotation: end_effector.rotation.inverse() * rotation });
+        self.held = Some(Held { index, rotation });
         set_held_body(data, Some(self.objects[index].body));
         self.follow(data, end_effector);
     }
@@ -97,7 +98,7 @@ impl Grasp {
     /// Puts the held object at the end-effector (call before each physics step).
     pub fn follow(&self, data: &mut Data, end_effector: &Isometry3<f64>) {
         if let Some(held) = self.held {
-            let pose = Isometry3::from_parts(end_effector.translation, end_effector.rotation * held.rotation);
+            let pose = Isometry3::from_parts(end_effector.translation, held.rotation);
             self.objects[held.index].set_pose(data, &pose);
         }
     }

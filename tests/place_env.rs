@@ -1,0 +1,78 @@
+//! The Place subtask: it starts holding, pays for carrying the object toward its goal, fails on a
+//! release away from the goal, and cannot grasp again.
+
+use m3::task::{EnvConfig, RearrangeEnv};
+
+fn env() -> RearrangeEnv {
+    let text = std::fs::read_to_string("configs/skills/place_mobile.toml").unwrap();
+    let text: String = text
+        .lines()
+        .map(|l| if l.starts_with("sensors") { r#"sensors = ["end_effector_in_base", "holding", "goal_in_base"]"#.to_string() } else { l.to_string() })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let config: EnvConfig = toml::from_str(&text).unwrap();
+    RearrangeEnv::new(config).unwrap()
+}
+
+const STILL: [f32; 10] = [0.0; 10];
+
+#[test]
+fn place_starts_holding_and_pays_four_times_the_distance_the_object_gains() {
+    let mut env = env();
+    let obs = env.reset(Some(2)).unwrap();
+    assert_eq!(obs.state[3], 1.0, "holding at the start");
+    assert!(env.state().unwrap().holding_target());
+    for step in 0..8 {
+        let before = env.state().unwrap().target_to_goal();
+        let mut action = STILL;
+        action[0] = 0.6;
+        action[1] = if step < 4 { 0.5 } else { -0.5 };
+        action[3] = 0.5;
+        let result = env.step(&action).unwrap();
+        let after = env.state().unwrap().target_to_goal();
+        let expected = 4.0 * (before - after) - (0.001 * result.info.force).min(0.2) - 0.002;
+        assert!((result.reward - expected).abs() < 1e-9, "step {step}: {} vs {expected}", result.reward);
+    }
+}
+
+#[test]
+fn releasing_away_from_the_goal_fails() {
+    let mut env = env();
+    env.reset(Some(3)).unwrap();
+    assert!(env.state().unwrap().target_to_goal() > 0.15, "the goal is away from the start");
+    let mut release = STILL;
+    release[9] = -1.0;
+    let result = env.step(&release).unwrap();
+    assert_eq!(result.info.failure, Some("released away from the goal"));
+    assert!(result.terminated && !result.info.success);
+    assert!(result.reward < -0.9, "{}", result.reward);
+}
+
+#[test]
+fn a_release_at_the_goal_places_and_place_cannot_grasp_again() {
+    let mut env = env();
+    env.reset(Some(4)).unwrap();
+    // Raise the arm off its rest position, so that placing does not complete the skill at once.
+    let mut lift = STILL;
+    lift[3] = -1.0;
+    lift[5] = 1.0;
+    for _ in 0..10 {
+        env.step(&lift).unwrap();
+    }
+    assert!(env.state().unwrap().ee_to_rest() > 0.05);
+    // Privileged: make the goal where the object is now, so that releasing places it.
+    let state = env.state_mut().unwrap();
+    state.goal = state.target_position();
+    let mut release = STILL;
+    release[9] = -1.0;
+    let result = env.step(&release).unwrap();
+    assert_eq!(result.info.failure, None, "a release within 15 cm of the goal is a placement");
+    assert!(!result.terminated, "the end-effector is away from rest");
+    assert!(result.reward > 0.9, "the place bonus: {}", result.reward);
+    // The object has barely fallen and is in reach, but Place may not grasp again.
+    assert!(env.state().unwrap().ee_to_target() < 0.15);
+    let mut grasp = STILL;
+    grasp[9] = 1.0;
+    env.step(&grasp).unwrap();
+    assert!(env.state().unwrap().grasp.held().is_none(), "Place cannot grasp again");
+}
