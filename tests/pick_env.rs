@@ -98,7 +98,7 @@ fn picking_the_target_pays_the_bonus_and_at_rest_succeeds_and_pick_cannot_releas
     // 1 for the pick, 2.5 for success, the distance to rest barely changed.
     assert!((result.reward - (1.0 + 2.5 - 0.002 - (0.001 * result.info.force).min(0.2))).abs() < 0.05, "{}", result.reward);
     let text = env.step(&STILL).unwrap_err().to_string();
-    assert_eq!(text, "environment: the episode has ended: call reset");
+    assert_eq!(text, "environment: no episode is running (it ended, or reset was never called): call reset");
 
     // The mask: away from rest (so that the pick does not succeed at once), a release
     // command does not release in Pick.

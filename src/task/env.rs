@@ -224,7 +224,7 @@ impl RearrangeEnv {
     pub fn step(&mut self, action: &[f32]) -> Result<StepResult, TaskError> {
         let action = Action::from_normalized(action, self.config.base_scale)?;
         if self.done {
-            return Err(TaskError::State("the episode has ended: call reset".into()));
+            return Err(TaskError::State("no episode is running (it ended, or reset was never called): call reset".into()));
         }
         let state = self.state.as_mut().expect("reset made a state");
         let (reward, success, failure, events) = match state.control_step(&action, self.config.subtask.gripper_mask()) {

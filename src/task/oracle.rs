@@ -23,9 +23,11 @@ const STANDOFF: std::ops::Range<f64> = 0.55..0.8;
 const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
-/// Lift a grasped object this much before going back to rest.
+/// Lift a grasped object (or the emptied gripper) this much before going back to rest, trying
+/// for at most so many steps.
 const LIFT: f64 = 0.2;
-/// Then back the base away until it stands this far (in the plane) from where it grasped, or
+const MAX_LIFT_STEPS: usize = 20;
+/// Then back the base away until it stands this far (in the plane) from the lifted point, or
 /// for at most so many steps (a wall may stand behind).
 const BACK_OFF: f64 = 1.0;
 const MAX_BACK_STEPS: usize = 15;
@@ -83,45 +85,42 @@ impl Oracle {
     fn return_to_rest(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
         let mut action = [0.0f32; ACTION_DIM];
         let data = s.data();
-        {
-            let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
-            if !self.lifted {
-                let error = lift - s.ee_position();
-                self.lift_steps += 1;
-                if error.norm() < CLOSE_ENOUGH || self.lift_steps > 20 {
-                    self.lifted = true;
-                } else {
-                    return self.reach(s, error).unwrap_or(action);
-                }
+        let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
+        if !self.lifted {
+            let error = lift - s.ee_position();
+            self.lift_steps += 1;
+            if error.norm() < CLOSE_ENOUGH || self.lift_steps > MAX_LIFT_STEPS {
+                self.lifted = true;
+            } else {
+                return self.reach(s, error).unwrap_or(action);
             }
-            // Back away from the furniture (mobile), so that the object clears it at rest height.
-            if self.mobile {
-                if let Ok(base) = s.robot.base_pose(data) {
-                    let grasped = self.lift.unwrap_or_default();
-                    if (grasped.x - base.x).hypot(grasped.y - base.y) < BACK_OFF && self.back_steps < MAX_BACK_STEPS {
-                        self.back_steps += 1;
-                        let mut back = [0.0f32; ACTION_DIM];
-                        back[0] = -0.6;
-                        return back;
-                    }
-                }
-            }
-            // Carry it in a straight line to the rest position (unless that makes no headway),
-            // then match the rest pose.
-            self.carry_steps += 1;
-            if let (Ok(base), true) = (data.body_pose(s.robot.base_body), self.carry_steps <= MAX_CARRY_STEPS) {
-                let rest = base * nalgebra::Point3::from(s.rest_in_base);
-                let error = rest.coords - s.ee_position();
-                if error.norm() > CLOSE_ENOUGH {
-                    return self.reach(s, error).unwrap_or(action);
-                }
-            }
-            let q = s.robot.arm_positions(data);
-            for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
-                action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
-            }
-            action
         }
+        // Back away from the furniture (mobile), so that the object clears it at rest height.
+        if self.mobile {
+            if let Ok(base) = s.robot.base_pose(data) {
+                if (lift.x - base.x).hypot(lift.y - base.y) < BACK_OFF && self.back_steps < MAX_BACK_STEPS {
+                    self.back_steps += 1;
+                    let mut back = [0.0f32; ACTION_DIM];
+                    back[0] = -0.6;
+                    return back;
+                }
+            }
+        }
+        // Carry it in a straight line to the rest position (unless that makes no headway),
+        // then match the rest pose.
+        self.carry_steps += 1;
+        if let (Ok(base), true) = (data.body_pose(s.robot.base_body), self.carry_steps <= MAX_CARRY_STEPS) {
+            let rest = base * nalgebra::Point3::from(s.rest_in_base);
+            let error = rest.coords - s.ee_position();
+            if error.norm() > CLOSE_ENOUGH {
+                return self.reach(s, error).unwrap_or(action);
+            }
+        }
+        let q = s.robot.arm_positions(data);
+        for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
+            action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
+        }
+        action
     }
 
     /// Go to where the object is (Pick) or goes (Place), reach from above, grasp or release.
