@@ -49,7 +49,6 @@ fn run(args: &Args) -> m3::cli::Outcome {
                     (false, None) => "time limit".to_string(),
                 };
                 successes += usize::from(result.info.success);
-                if !result.info.success { let s = env.state().unwrap(); let b = s.robot.base_pose(s.data()).unwrap(); let o = s.target_position(); eprintln!("seed {} {:?} planar {:.2} ee_err {:.3} z_obj {:.2} holding {} force {:.0} steps {}", args.seed + i as u64, result.info.failure, (o.x-b.x).hypot(o.y-b.y), (o + nalgebra::Vector3::new(0.0,0.0,0.08) - s.ee_position()).norm(), o.z, s.holding_target(), s.accumulated_force, s.steps); }
                 *endings.entry(ending).or_default() += 1;
                 break;
             }
