@@ -15,10 +15,12 @@ pub mod pick;
 pub mod place;
 pub mod state;
 pub mod subtask;
+pub mod vector;
 
 pub use action::{Action, GripperMask};
 pub use env::{EnvConfig, InitialState, RearrangeEnv, StepResult};
 pub use subtask::SubtaskConfig;
+pub use vector::{VectorEnv, VectorStep};
 pub use observation::{Observation, ObservationSpace, Sensor};
 
 #[derive(Debug, thiserror::Error)]

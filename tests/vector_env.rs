@@ -1,0 +1,57 @@
+//! The vector environment: several environments on several threads, auto-reset, and results
+//! that do not depend on the number of threads.
+
+use m3::task::{EnvConfig, VectorEnv};
+
+fn config(max_steps: usize) -> EnvConfig {
+    let mut config = EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    config.observation.sensors.retain(|s| !matches!(s, m3::task::Sensor::HeadDepth | m3::task::Sensor::ArmDepth));
+    config.max_steps = max_steps;
+    config
+}
+
+fn actions(t: usize, n: usize) -> Vec<Vec<f32>> {
+    (0..n).map(|i| (0..10).map(|j| if j == 9 { 0.0 } else { (((t + i * 3 + j) % 5) as f32 - 2.0) * 0.3 }).collect()).collect()
+}
+
+fn run(threads: usize) -> Vec<(Vec<f32>, f64, bool, bool, bool)> {
+    let mut vector = VectorEnv::new(&config(4), 3, threads, 9).unwrap();
+    let mut trace: Vec<_> = vector.reset().unwrap().into_iter().map(|o| (o.state, 0.0, false, false, false)).collect();
+    for t in 0..9 {
+        for step in vector.step(&actions(t, 3)).unwrap() {
+            let r = step.result;
+            trace.push((r.observation.state, r.reward, r.terminated, r.truncated, step.final_observation.is_some()));
+        }
+    }
+    trace
+}
+
+#[test]
+fn results_do_not_depend_on_the_number_of_threads_and_episodes_reset_themselves() {
+    let one = run(1);
+    let two = run(2);
+    assert_eq!(one, two);
+    // 3 initial observations, then 9 steps × 3 environments; the time limit is 4 steps.
+    let steps = &one[3..];
+    for (k, (_, _, terminated, truncated, has_final)) in steps.iter().enumerate() {
+        let t = k / 3 + 1;
+        if !terminated {
+            assert_eq!(*truncated, t % 4 == 0, "step {t} of environment {}", k % 3);
+        }
+        assert_eq!(*has_final, *terminated || *truncated, "an ended episode hands over its last observation");
+    }
+}
+
+#[test]
+fn a_wrong_number_of_actions_is_an_error() {
+    let mut vector = VectorEnv::new(&config(10), 2, 2, 1).unwrap();
+    vector.reset().unwrap();
+    let text = vector.step(&actions(0, 3)).unwrap_err().to_string();
+    assert_eq!(text, "invalid action: 3 actions for 2 environments");
+    assert!(vector.step(&actions(0, 2)).is_ok(), "the vector stays usable");
+    let mut bad = actions(0, 2);
+    bad[1][2] = f32::NAN;
+    let text = vector.step(&bad).unwrap_err().to_string();
+    assert_eq!(text, "invalid action: environment 1: action value 2 is NaN");
+    assert!(vector.step(&actions(1, 2)).is_ok(), "no environment moved, and all still step");
+}
