@@ -212,3 +212,16 @@ fn the_pick_oracle_succeeds_and_the_success_check_fires() {
     }
     assert!(successes >= 8, "the oracle picked in {successes} of 10 starts");
 }
+
+#[test]
+fn the_end_effector_starts_near_rest_with_clipped_noise() {
+    let mut env = state_env(200);
+    let mut offsets = Vec::new();
+    for seed in 0..6 {
+        env.reset(Some(seed)).unwrap();
+        offsets.push(env.state().unwrap().ee_to_rest());
+    }
+    let bound = 0.05 * 3f64.sqrt() + 0.002;
+    assert!(offsets.iter().all(|&d| d <= bound), "{offsets:?}");
+    assert!(offsets.iter().any(|&d| d > 0.005), "the start is perturbed: {offsets:?}");
+}

@@ -247,6 +247,16 @@ impl Robot {
         Ok(nalgebra::SMatrix::<f64, 3, 7>::from_fn(|row, col| full[row * nv + self.arm_dofs[col]]))
     }
 
+    /// Joint changes (rad) that move the end-effector by `error` (world frame, m), by damped
+    /// least squares on the Jacobian: dq = Jᵀ (J Jᵀ + λ² I)⁻¹ error.
+    pub fn inverse_kinematics_step(&self, data: &Data, error: Vector3<f64>, damping: f64) -> Result<[f64; 7], MujocoError> {
+        let j = self.arm_jacobian(data)?;
+        let jjt = j * j.transpose() + nalgebra::Matrix3::identity() * damping * damping;
+        let inverse = jjt.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
+        let dq = j.transpose() * inverse * error;
+        Ok(std::array::from_fn(|i| dq[i]))
+    }
+
     /// The base pose (as of the last forward or step).
     pub fn base_pose(&self, data: &Data) -> Result<BasePose, MujocoError> {
         Ok(BasePose::from_isometry(&data.body_pose(self.base_body)?))

@@ -38,11 +38,21 @@ pub struct StartNoise {
     pub position_clip: f64,
     pub yaw_sigma: f64,
     pub yaw_clip: f64,
+    /// Per axis, on the end-effector's start (m).
+    pub end_effector_sigma: f64,
+    pub end_effector_clip: f64,
 }
 
 impl Default for StartNoise {
     fn default() -> StartNoise {
-        StartNoise { position_sigma: 0.1, position_clip: 0.2, yaw_sigma: 0.25, yaw_clip: 0.5 }
+        StartNoise {
+            position_sigma: 0.1,
+            position_clip: 0.2,
+            yaw_sigma: 0.25,
+            yaw_clip: 0.5,
+            end_effector_sigma: 0.025,
+            end_effector_clip: 0.05,
+        }
     }
 }
 
@@ -196,6 +206,9 @@ impl RearrangeEnv {
             let apartment = crate::scene::Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
             let Some(base) = self.sample_base(&apartment.grid, goal) else { continue };
             let mut state = EnvState::new(&episode, base, index, goal, self.config.subtask.receptacle(target))?;
+            let noise = &self.config.start_noise;
+            let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
+            state.perturb_end_effector(offset)?;
             if self.config.subtask.starts_holding() {
                 let ee = state.robot.end_effector(state.data())?;
                 state.grasp.attach(index, &mut state.scene.data, &ee)?;

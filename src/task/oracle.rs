@@ -10,7 +10,7 @@
 //! the rest pose joint by joint. The base stands in front of the receptacle's furniture where the
 //! grid allows.
 
-use nalgebra::{SMatrix, Vector3};
+use nalgebra::Vector3;
 
 use super::action::{ACTION_DIM, ARM_SCALE};
 use super::state::EnvState;
@@ -161,10 +161,7 @@ impl Oracle {
     /// An arm action that moves the end-effector along `error` (at most 5 cm per step), by damped
     /// least squares on the Jacobian.
     fn reach(&self, s: &EnvState, error: Vector3<f64>) -> Option<[f32; ACTION_DIM]> {
-        let jacobian = s.robot.arm_jacobian(s.data()).ok()?;
-        let step = error.cap_magnitude(0.05);
-        let jjt = jacobian * jacobian.transpose() + SMatrix::<f64, 3, 3>::identity() * LAMBDA * LAMBDA;
-        let dq = jacobian.transpose() * jjt.try_inverse()? * step;
+        let dq = s.robot.inverse_kinematics_step(s.data(), error.cap_magnitude(0.05), LAMBDA).ok()?;
         let mut action = [0.0f32; ACTION_DIM];
         for j in 0..7 {
             action[2 + j] = (dq[j] / ARM_SCALE).clamp(-1.0, 1.0) as f32;

@@ -128,6 +128,23 @@ impl EnvState {
         self.robot.end_effector_in_base(&self.scene.data).map_or(f64::INFINITY, |ee| (ee - self.rest_in_base).norm())
     }
 
+    /// Moves the arm (a teleport: positions and PD targets) so that the end-effector sits
+    /// `offset` (world frame, m) from where it is, by a few inverse-kinematics iterations.
+    pub fn perturb_end_effector(&mut self, offset: Vector3<f64>) -> Result<(), TaskError> {
+        let target = self.ee_position() + offset;
+        for _ in 0..20 {
+            let error = target - self.ee_position();
+            if error.norm() < 1e-4 {
+                break;
+            }
+            let dq = self.robot.inverse_kinematics_step(&self.scene.data, error, 0.01)?;
+            let q: Vec<f64> = self.robot.arm_positions(&self.scene.data).iter().zip(dq).map(|(q, d)| q + d).collect();
+            self.robot.set_arm(&mut self.scene.data, &q);
+            self.scene.data.forward()?;
+        }
+        Ok(())
+    }
+
     /// Sum of the normal forces between the robot (or what it holds) and everything else.
     fn collision_force(&self) -> f64 {
         let held = self.grasp.held().map(|i| self.grasp.objects[i].body);
