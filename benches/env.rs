@@ -1,5 +1,6 @@
 //! Environment steps per second (`cargo bench --bench env`): the Pick environment with the
-//! paper's observations (two 128×128 depth images + state) and with state only, on 1 and 2
+//! paper's observations (two 128×128 depth images + state), with laser + state, and with state
+//! only, on 1 and 2
 //! threads (one environment per thread, each its own renderer), and where one step's time goes
 //! (physics: the control step's four MuJoCo steps, grasp and base; observation: rendering and
 //! the state sensors; the rest: action checks, reward, success and failure).
@@ -11,10 +12,24 @@ use m3::task::{EnvConfig, RearrangeEnv};
 
 const STEPS: usize = 300;
 
-fn config(depth: bool) -> EnvConfig {
+/// The observation sets compared.
+#[derive(Clone, Copy, PartialEq)]
+enum Sensors {
+    /// The paper's: head and arm depth, 128² each, and the state sensors.
+    Depth,
+    /// The base laser (64 beams) and the state sensors.
+    Laser,
+    State,
+}
+
+fn config(sensors: Sensors) -> EnvConfig {
+    use m3::task::Sensor;
     let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
-    if !depth {
-        config.observation.sensors.retain(|s| !matches!(s, m3::task::Sensor::HeadDepth | m3::task::Sensor::ArmDepth));
+    if sensors != Sensors::Depth {
+        config.observation.sensors.retain(|s| !matches!(s, Sensor::HeadDepth | Sensor::ArmDepth));
+    }
+    if sensors == Sensors::Laser {
+        config.observation.sensors.push(Sensor::Laser);
     }
     config.max_steps = 100_000;
     config
@@ -33,8 +48,9 @@ const WARM_UP: usize = 30;
 
 /// Per step, in seconds: (whole `env.step`, its physics, its observation), for one environment
 /// on this thread, after a warm-up (llvmpipe compiles its shaders on the first frames).
-fn run(depth: bool, seed: u64) -> (f64, f64, f64) {
-    let config = config(depth);
+fn run(sensors: Sensors, seed: u64) -> (f64, f64, f64) {
+    let config = config(sensors);
+    let depth = sensors == Sensors::Depth;
     let observation = config.observation.clone();
     let mut env = RearrangeEnv::new(config).unwrap();
     env.reset(Some(seed)).unwrap();
@@ -65,11 +81,10 @@ fn run(depth: bool, seed: u64) -> (f64, f64, f64) {
 fn main() {
     println!("| observations | threads | env steps/s (aggregate) | physics ms/step | observation ms/step | rest ms/step |");
     println!("|---|---|---|---|---|---|");
-    for depth in [true, false] {
-        let label = if depth { "2 × 128² depth + state" } else { "state only" };
+    for (sensors, label) in [(Sensors::Depth, "2 × 128² depth + state"), (Sensors::Laser, "laser (64 beams) + state"), (Sensors::State, "state only")] {
         for threads in [1u64, 2] {
             let results: Vec<(f64, f64, f64)> = std::thread::scope(|s| {
-                let handles: Vec<_> = (0..threads).map(|i| s.spawn(move || run(depth, 1 + i))).collect();
+                let handles: Vec<_> = (0..threads).map(|i| s.spawn(move || run(sensors, 1 + i))).collect();
                 handles.into_iter().map(|h| h.join().unwrap()).collect()
             });
             let n = results.len() as f64;

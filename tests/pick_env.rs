@@ -225,3 +225,26 @@ fn the_end_effector_starts_near_rest_with_clipped_noise() {
     assert!(offsets.iter().all(|&d| d <= bound), "{offsets:?}");
     assert!(offsets.iter().any(|&d| d > 0.005), "the start is perturbed: {offsets:?}");
 }
+
+#[test]
+fn the_laser_measures_the_distance_to_a_wall() {
+    let mut config = config(r#"["laser"]"#, 200);
+    config.observation.laser_beams = 3;
+    let mut env = RearrangeEnv::new(config).unwrap();
+    env.reset(Some(2)).unwrap();
+    let state = env.state_mut().unwrap();
+    // Find a spot 1.5 m from the west wall (its inner face is x = 0) with nothing in between.
+    let clear = |y: f64| {
+        m3::robot::Footprint::is_free(&state.grid, 1.5, y)
+            && state.apartment.furniture.iter().all(|f| (0..=30).all(|k| f.footprint().distance(k as f64 * 0.05, y) > 0.05))
+    };
+    let y = (10..130).map(|k| k as f64 * 0.05).find(|&y| clear(y)).expect("a clear line to the west wall");
+    let robot = state.robot.clone();
+    robot.set_base_pose(&mut state.scene.data, m3::robot::BasePose::new(1.5, y, std::f64::consts::PI)).unwrap();
+    state.scene.data.forward().unwrap();
+    let obs = env.step(&STILL).unwrap().observation;
+    assert_eq!(obs.state.len(), 3);
+    let ahead = obs.state[1] * 10.0;
+    assert!((ahead - (1.5 - 0.235)).abs() < 0.01, "the beam ahead reads {ahead} m");
+    assert!(obs.state.iter().all(|r| (0.0..=1.0).contains(r)));
+}

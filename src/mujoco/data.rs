@@ -273,6 +273,17 @@ impl Data {
         unsafe { std::slice::from_raw_parts_mut(self.d_mut().userdata, n) }
     }
 
+    /// Distance (m) along the unit direction `direction` from `origin` to the first geom it
+    /// hits, ignoring the geoms of body `exclude_body`; `None` when it hits nothing.
+    pub fn ray(&self, origin: &Vector3<f64>, direction: &Vector3<f64>, exclude_body: usize) -> Option<f64> {
+        let mut geom = -1;
+        // SAFETY: valid model and data; 3-vectors; no geom-group filter; static geoms included.
+        let d = unsafe {
+            ffi::mj_ray(self.model.as_ptr(), self.raw, origin.as_ptr(), direction.as_ptr(), std::ptr::null(), 1, exclude_body as i32, &mut geom)
+        };
+        (geom >= 0 && d >= 0.0).then_some(d)
+    }
+
     /// Number of active contacts after the last step or forward.
     pub fn contact_count(&self) -> usize {
         self.d().ncon as usize

@@ -27,6 +27,10 @@ pub enum Sensor {
     HeadDepth,
     /// The arm camera's depth image, `depth_size`², normalised.
     ArmDepth,
+    /// The base laser scan: `laser_beams` ranges over ±110° in the base's plane, from the
+    /// Fetch's laser 0.235 m ahead of the base centre, 0.29 m up; clipped to [0, 10] m and
+    /// normalised like depth. A cheap sensor for training on a CPU.
+    Laser,
 }
 
 impl Sensor {
@@ -39,6 +43,7 @@ impl Sensor {
             Sensor::GoalInEndEffector => "goal_in_end_effector",
             Sensor::HeadDepth => "head_depth",
             Sensor::ArmDepth => "arm_depth",
+            Sensor::Laser => "laser",
         }
     }
 
@@ -57,11 +62,22 @@ pub struct ObservationConfig {
     pub sensors: Vec<Sensor>,
     #[serde(default = "default_depth_size")]
     pub depth_size: usize,
+    #[serde(default = "default_laser_beams")]
+    pub laser_beams: usize,
 }
 
 fn default_depth_size() -> usize {
     128
 }
+
+fn default_laser_beams() -> usize {
+    64
+}
+
+/// The laser's field of view (the Fetch's SICK TIM561: ±1.91986 rad) and its mount in the
+/// base frame.
+const LASER_HALF_ANGLE: f64 = 1.91986;
+const LASER_MOUNT: [f64; 3] = [0.235, 0.0, 0.2878];
 
 /// One observation: the state sensors concatenated in config order, and the depth images.
 #[derive(Debug, Clone, PartialEq)]
@@ -89,6 +105,7 @@ impl ObservationConfig {
                 Sensor::Holding => space.state.push((sensor.name(), 1)),
                 Sensor::EndEffectorInBase | Sensor::GoalInBase | Sensor::GoalInEndEffector => space.state.push((sensor.name(), 3)),
                 Sensor::HeadDepth | Sensor::ArmDepth => space.depth.push((sensor.name(), self.depth_size)),
+                Sensor::Laser => space.state.push((sensor.name(), self.laser_beams)),
             }
         }
         space
@@ -112,6 +129,17 @@ impl ObservationConfig {
                 Sensor::Holding => observation.state.push(if state.grasp.held().is_some() { 1.0 } else { 0.0 }),
                 Sensor::GoalInBase => push(base.inverse_transform_point(&state.goal.into()).coords, &mut observation.state),
                 Sensor::GoalInEndEffector => push(ee.inverse_transform_point(&state.goal.into()).coords, &mut observation.state),
+                Sensor::Laser => {
+                    let origin = base * nalgebra::Point3::from(LASER_MOUNT);
+                    let beams = self.laser_beams.max(1);
+                    for i in 0..beams {
+                        let fraction = if beams == 1 { 0.5 } else { i as f64 / (beams - 1) as f64 };
+                        let angle = -LASER_HALF_ANGLE + 2.0 * LASER_HALF_ANGLE * fraction;
+                        let direction = base.rotation * Vector3::new(angle.cos(), angle.sin(), 0.0);
+                        let range = data.ray(&origin.coords, &direction, state.robot.base_body).map_or(MAX_DEPTH as f64, |d| d.min(MAX_DEPTH as f64));
+                        observation.state.push(range as f32 / MAX_DEPTH);
+                    }
+                }
                 Sensor::HeadDepth | Sensor::ArmDepth => {}
             }
         }
