@@ -277,7 +277,12 @@ impl Episode {
     /// The episode's scene, compiled, at its initial state, with the robot at rest at `robot_at`
     /// (or without it).
     pub fn load_scene(&self, robot_at: Option<BasePose>) -> Result<EpisodeScene, EpisodeError> {
-        let apartment = Apartment::new(self.scene.macro_id, self.scene.micro_id)?;
+        self.load_scene_in(&Apartment::new(self.scene.macro_id, self.scene.micro_id)?, robot_at)
+    }
+
+    /// Like [`Episode::load_scene`], in `apartment` (which must be the episode's scene), for a
+    /// caller that already built it.
+    pub fn load_scene_in(&self, apartment: &Apartment, robot_at: Option<BasePose>) -> Result<EpisodeScene, EpisodeError> {
         let bodies: Vec<Body> = self
             .objects
             .iter()
@@ -286,7 +291,7 @@ impl Episode {
                 Ok(Body { name: o.name.clone(), kind, pose: Pose { position: o.position, quaternion: o.quaternion } })
             })
             .collect::<Result<_, EpisodeError>>()?;
-        build_scene(&apartment, &bodies, &self.articulations, robot_at)
+        build_scene(apartment, &bodies, &self.articulations, robot_at)
     }
 
     /// How far (m) each object moves in `steps` physics steps from the episode's initial

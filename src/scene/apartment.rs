@@ -329,14 +329,7 @@ impl Apartment {
     /// the apartment, facing +x.
     pub fn default_robot_start(&self) -> crate::robot::BasePose {
         let middle = [WIDTH / 2.0, DEPTH / 2.0];
-        let distance = |c: &super::navgrid::Cell| {
-            let [x, y] = self.grid.center(*c);
-            (x - middle[0]).hypot(y - middle[1])
-        };
-        let cell = self
-            .grid
-            .navigable_cells()
-            .min_by(|a, b| distance(a).total_cmp(&distance(b)));
+        let cell = self.grid.nearest_navigable(middle[0], middle[1]);
         let [x, y] = cell.map_or(middle, |c| self.grid.center(c));
         crate::robot::BasePose::new(x, y, 0.0)
     }

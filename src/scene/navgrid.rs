@@ -214,6 +214,15 @@ impl NavGrid {
         self.navigable.iter().filter(|&&n| n).count()
     }
 
+    /// The navigable cell whose centre is nearest world point (x, y).
+    pub fn nearest_navigable(&self, x: f64, y: f64) -> Option<Cell> {
+        let distance = |c: &Cell| {
+            let [cx, cy] = self.center(*c);
+            (cx - x).hypot(cy - y)
+        };
+        self.navigable_cells().min_by(|a, b| distance(a).total_cmp(&distance(b)))
+    }
+
     /// A navigable cell drawn uniformly.
     pub fn sample(&self, rng: &mut impl rand::Rng) -> Option<Cell> {
         let count = self.navigable_count();

@@ -166,13 +166,7 @@ impl RearrangeEnv {
     /// noise, facing the goal; `None` when no navigable cell qualifies.
     fn sample_base(&mut self, grid: &NavGrid, goal: Vector3<f64>) -> Option<BasePose> {
         let cell = match self.config.initial_state {
-            InitialState::Stationary => {
-                let distance = |c: &(usize, usize)| {
-                    let [x, y] = grid.center(*c);
-                    (x - goal.x).hypot(y - goal.y)
-                };
-                grid.navigable_cells().min_by(|a, b| distance(a).total_cmp(&distance(b)))?
-            }
+            InitialState::Stationary => grid.nearest_navigable(goal.x, goal.y)?,
             InitialState::Mobile => {
                 let cells = grid.cells_within(goal.x, goal.y, self.config.start_radius);
                 *cells.get(self.rng.random_range(0..cells.len().max(1)))?
@@ -205,7 +199,8 @@ impl RearrangeEnv {
             let goal = self.config.subtask.goal(target);
             let apartment = crate::scene::Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
             let Some(base) = self.sample_base(&apartment.grid, goal) else { continue };
-            let mut state = EnvState::new(&episode, base, index, goal, self.config.subtask.receptacle(target))?;
+            let receptacle = self.config.subtask.receptacle(target).to_string();
+            let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
             let noise = &self.config.start_noise;
             let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
             state.perturb_end_effector(offset)?;

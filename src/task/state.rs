@@ -68,11 +68,17 @@ pub struct EnvState {
 }
 
 impl EnvState {
-    /// The episode's scene with the robot at `base`, its arm at rest, and object `target` as the
-    /// target with goal `goal` on `work_receptacle`.
-    pub fn new(episode: &Episode, base: BasePose, target: usize, goal: Vector3<f64>, work_receptacle: &str) -> Result<EnvState, TaskError> {
-        let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
-        let mut scene = episode.load_scene(Some(base))?;
+    /// The episode's scene (in `apartment`, its scene's apartment) with the robot at `base`, its
+    /// arm at rest, and object `target` as the target with goal `goal` on `work_receptacle`.
+    pub fn new(
+        episode: &Episode,
+        apartment: Apartment,
+        base: BasePose,
+        target: usize,
+        goal: Vector3<f64>,
+        work_receptacle: &str,
+    ) -> Result<EnvState, TaskError> {
+        let mut scene = episode.load_scene_in(&apartment, Some(base))?;
         let robot = scene.robot.clone().expect("the scene was built with the robot");
         super::grasp::set_holding_robot(&mut scene.data, robot.base_body);
         let model = &scene.model;
