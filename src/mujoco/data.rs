@@ -208,6 +208,15 @@ impl Data {
         self.pose_from(d.site_xpos, d.site_xmat, ObjKind::Site, id)
     }
 
+    /// World position of joint `id`'s anchor and its world axis (hinge or slide), as of the
+    /// last forward.
+    pub fn joint_anchor_axis(&self, id: usize) -> Result<(Vector3<f64>, Vector3<f64>), MujocoError> {
+        let d = self.d();
+        let anchor: [f64; 3] = self.row(d.xanchor, ObjKind::Joint, id)?;
+        let axis: [f64; 3] = self.row(d.xaxis, ObjKind::Joint, id)?;
+        Ok((Vector3::from(anchor), Vector3::from(axis)))
+    }
+
     /// World pose of camera `id`; the camera looks along its frame's −z with +y up.
     pub fn camera_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
         let d = self.d();

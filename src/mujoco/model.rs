@@ -292,6 +292,13 @@ impl Model {
         Ok(unsafe { *self.raw().jnt_dofadr.add(id) } as usize)
     }
 
+    /// Whether joint `id` is a hinge (else a slide, ball or free joint).
+    pub fn joint_is_hinge(&self, id: usize) -> Result<bool, MujocoError> {
+        self.check_id(ObjKind::Joint, id)?;
+        // SAFETY: jnt_type has njnt entries and id < njnt.
+        Ok(unsafe { *self.raw().jnt_type.add(id) } == ffi::mjJNT_HINGE as i32)
+    }
+
     /// The body that geom `id` belongs to.
     pub fn geom_body(&self, id: usize) -> Result<usize, MujocoError> {
         self.check_id(ObjKind::Geom, id)?;

@@ -342,6 +342,11 @@ impl Apartment {
         self.articulations.iter().find(|a| a.shape.name == name)
     }
 
+    /// The drawer or door that must be open to reach into receptacle `name`.
+    pub fn container_of(&self, receptacle: &str) -> Option<&Articulation> {
+        self.articulation(self.receptacle(receptacle)?.shape.container.as_deref()?)
+    }
+
     pub fn placement(&self, kind: FurnitureKind) -> Option<&Placement> {
         self.furniture.iter().find(|p| p.kind == kind)
     }

@@ -68,6 +68,15 @@ pub struct ReceptacleShape {
     pub body_offset: Vector3<f64>,
     pub center: Vector3<f64>,
     pub half_extents: Vector3<f64>,
+    /// The articulation (drawer, door) that must be open to reach in, if any.
+    pub container: Option<String>,
+}
+
+impl ReceptacleShape {
+    fn inside(mut self, articulation: &str) -> ReceptacleShape {
+        self.container = Some(articulation.to_string());
+        self
+    }
 }
 
 /// A drawer or door: its joint, and the site on its handle.
@@ -128,6 +137,7 @@ fn receptacle(
             (hi[1] - lo[1]) / 2.0,
             (hi[2] - lo[2]) / 2.0,
         ),
+        container: None,
     }
 }
 
@@ -227,7 +237,8 @@ impl FurnitureKind {
                         Vector3::new(0.0, y, 0.0),
                         [-0.24, -0.34, 0.70],
                         [0.27, 0.34, 0.84],
-                    ));
+                    )
+                    .inside(&drawer_name));
                     articulations.push(ArticulationShape {
                         name: drawer_name.clone(),
                         joint: drawer_name.clone(),
@@ -299,14 +310,16 @@ impl FurnitureKind {
                     Vector3::zeros(),
                     [-0.32, -0.34, 0.91],
                     [0.33, 0.34, 1.15],
-                ));
+                )
+                .inside("fridge_door"));
                 receptacles.push(receptacle(
                     "fridge_top_shelf",
                     name,
                     Vector3::zeros(),
                     [-0.32, -0.34, 1.31],
                     [0.33, 0.34, 1.55],
-                ));
+                )
+                .inside("fridge_door"));
                 articulations.push(ArticulationShape {
                     name: "fridge_door".into(),
                     joint: "fridge_door".into(),

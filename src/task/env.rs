@@ -9,7 +9,8 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
-use super::action::{Action, GripperMask};
+use super::action::{ACTION_DIM, Action, ActionSpace, GripperMask, NAV_ACTIONS};
+use super::navigate::{self, GoalKind, NavigateConfig, Towards};
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
 use super::subtask::SubtaskConfig;
@@ -18,7 +19,7 @@ use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::NavGrid;
+use crate::scene::{Apartment, Cell, DistanceField};
 
 /// Where a skill starts (the paper's stationary and mobile variants).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -28,6 +29,11 @@ pub enum InitialState {
     Stationary,
     /// A navigable cell within `start_radius` of the target.
     Mobile,
+    /// A navigable cell in `start_region`, a box in front of the target's container (the
+    /// Open/Close skills, and Pick/Place at the fridge or a drawer).
+    Region,
+    /// Any navigable cell, any heading (navigation).
+    Anywhere,
 }
 
 /// Noise on every start (hab-m3-facts.md): Gaussian, clipped.
@@ -64,8 +70,20 @@ pub struct EnvConfig {
     pub initial_state: InitialState,
     #[serde(default = "default_start_radius")]
     pub start_radius: f64,
+    /// For `initial_state = "region"`: [[x_min, y_min], [x_max, y_max]] (m) in the frame of the
+    /// target's container: a drawer's handle (closed; +x out of the counter) or the fridge.
+    pub start_region: Option<[[f64; 2]; 2]>,
+    /// Start facing the target (the paper), or at a uniformly drawn heading (the M(L3) ablation).
+    #[serde(default = "default_true")]
+    pub face_target: bool,
     #[serde(default)]
     pub start_noise: StartNoise,
+    /// The joint of the target's container (drawer: m, fridge door: rad) starts drawn
+    /// uniformly from this range; unset, it stays as the episode has it.
+    pub container_joint: Option<[f64; 2]>,
+    /// Every other drawer is, with probability one half, opened up to this much (m): Close
+    /// drawer's "random subset of other drawers slightly open".
+    pub other_drawers_open: Option<f64>,
     #[serde(default = "default_max_steps")]
     pub max_steps: usize,
     /// Base velocity per unit of action (1.5 for manipulation skills).
@@ -78,6 +96,9 @@ pub struct EnvConfig {
 
 fn default_start_radius() -> f64 {
     2.0
+}
+fn default_true() -> bool {
+    true
 }
 fn default_max_steps() -> usize {
     200
@@ -132,6 +153,20 @@ fn clipped_normal(rng: &mut ChaCha8Rng, sigma: f64, clip: f64) -> f64 {
     ((-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos() * sigma).clamp(-clip, clip)
 }
 
+/// Navigation's goal for a target at `goal` on `receptacle`: its region's cells, or the one
+/// cell of a point goal, as a geodesic field; `None` when no cell qualifies.
+fn navigation_goal(nav: &NavigateConfig, apartment: &Apartment, receptacle: &str, goal: Vector3<f64>) -> Option<DistanceField> {
+    let region = navigate::region_cells(apartment, receptacle, [goal.x, goal.y], nav.region_radius);
+    let cells = match nav.goal {
+        GoalKind::Region => region,
+        GoalKind::Point => {
+            let container = apartment.container_of(receptacle).is_some();
+            vec![navigate::point_cell(&apartment.grid, &region, [goal.x, goal.y], container)?]
+        }
+    };
+    (!cells.is_empty()).then(|| apartment.grid.distances_from(&cells))
+}
+
 /// How many starts to try before giving up on an episode's target.
 const START_TRIES: usize = 20;
 
@@ -153,6 +188,15 @@ impl RearrangeEnv {
         self.config.observation.space()
     }
 
+    /// Navigation acts with 20 discrete actions; the other skills with 10 continuous values.
+    pub fn action_space(&self) -> ActionSpace {
+        if self.config.subtask.navigation().is_some() { ActionSpace::Discrete { n: NAV_ACTIONS } } else { ActionSpace::Continuous { dim: ACTION_DIM } }
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
     pub fn state(&self) -> Option<&EnvState> {
         self.state.as_ref()
     }
@@ -164,14 +208,25 @@ impl RearrangeEnv {
 
     /// A start for the base near `goal`, per the config's initial-state distribution and
     /// noise, facing the goal; `None` when no navigable cell qualifies.
-    fn sample_base(&mut self, grid: &NavGrid, goal: Vector3<f64>) -> Option<BasePose> {
+    fn sample_base(&mut self, apartment: &Apartment, receptacle: &str, goal: Vector3<f64>) -> Result<Option<BasePose>, TaskError> {
+        let grid = &apartment.grid;
+        let pick = |cells: Vec<Cell>, rng: &mut ChaCha8Rng| cells.get(rng.random_range(0..cells.len().max(1))).copied();
         let cell = match self.config.initial_state {
-            InitialState::Stationary => grid.nearest_navigable(goal.x, goal.y)?,
-            InitialState::Mobile => {
-                let cells = grid.cells_within(goal.x, goal.y, self.config.start_radius);
-                *cells.get(self.rng.random_range(0..cells.len().max(1)))?
+            InitialState::Stationary => grid.nearest_navigable(goal.x, goal.y),
+            InitialState::Mobile => pick(grid.cells_within(goal.x, goal.y, self.config.start_radius), &mut self.rng),
+            InitialState::Anywhere => pick(grid.navigable_cells().collect(), &mut self.rng),
+            InitialState::Region => {
+                let Some([min, max]) = self.config.start_region else {
+                    return Err(TaskError::State("initial_state = \"region\" needs start_region".into()));
+                };
+                let Some(container) = apartment.container_of(receptacle) else {
+                    return Err(TaskError::State(format!("a region start needs a container, and receptacle {receptacle} has none")));
+                };
+                let frame = if container.shape.name.starts_with("fridge") { container.furniture_frame } else { container.handle_frame };
+                pick(grid.cells_in_box(&frame, min, max), &mut self.rng)
             }
         };
+        let Some(cell) = cell else { return Ok(None) };
         let [cx, cy] = grid.center(cell);
         let noise = self.config.start_noise.clone();
         let (x, y) = (
@@ -179,9 +234,31 @@ impl RearrangeEnv {
             cy + clipped_normal(&mut self.rng, noise.position_sigma, noise.position_clip),
         );
         let (x, y) = if crate::robot::Footprint::is_free(grid, x, y) { (x, y) } else { (cx, cy) };
-        let facing = (goal.y - y).atan2(goal.x - x);
-        let yaw = wrap_angle(facing + clipped_normal(&mut self.rng, noise.yaw_sigma, noise.yaw_clip));
-        Some(BasePose::new(x, y, yaw))
+        let yaw = if self.config.face_target && self.config.initial_state != InitialState::Anywhere {
+            let facing = (goal.y - y).atan2(goal.x - x);
+            wrap_angle(facing + clipped_normal(&mut self.rng, noise.yaw_sigma, noise.yaw_clip))
+        } else {
+            self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
+        };
+        Ok(Some(BasePose::new(x, y, yaw)))
+    }
+
+    /// Sets the container and the other drawers as the config asks.
+    fn set_articulations(&mut self, state: &mut EnvState, episode: &Episode) -> Result<(), TaskError> {
+        if let (Some([lo, hi]), Some(index)) = (self.config.container_joint, state.work_handle) {
+            let q = if hi > lo { self.rng.random_range(lo..hi) } else { lo };
+            state.set_articulation(index, q, episode)?;
+        }
+        if let Some(max) = self.config.other_drawers_open {
+            for index in 0..state.apartment.articulations.len() {
+                let drawer = !state.grasp.handles[index].is_hinge();
+                if drawer && Some(index) != state.work_handle && self.rng.random_bool(0.5) {
+                    let q = self.rng.random_range(0.0..max.max(f64::EPSILON));
+                    state.set_articulation(index, q, episode)?;
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Starts a new episode: an episode and one of its targets drawn from `seed` (or from the
@@ -196,23 +273,57 @@ impl RearrangeEnv {
             let index = episode.objects.iter().position(|o| o.name == target.object).ok_or_else(|| {
                 TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
             })?;
-            let goal = self.config.subtask.goal(target);
-            let apartment = crate::scene::Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
-            let Some(base) = self.sample_base(&apartment.grid, goal) else { continue };
-            let receptacle = self.config.subtask.receptacle(target).to_string();
+            let at_start = match self.config.subtask.towards() {
+                Towards::Start => true,
+                Towards::Goal => false,
+                Towards::Either => self.rng.random_bool(0.5),
+            };
+            let (goal, receptacle) = if at_start {
+                (Vector3::from(target.start), target.start_receptacle.clone())
+            } else {
+                (Vector3::from(target.goal), target.goal_receptacle.clone())
+            };
+            let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
+            let goal_field = match self.config.subtask.navigation() {
+                Some(nav) => match navigation_goal(nav, &apartment, &receptacle, goal) {
+                    Some(field) => Some(field),
+                    None => continue,
+                },
+                None => None,
+            };
+            let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };
             let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
-            let noise = &self.config.start_noise;
-            let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
-            state.perturb_end_effector(offset)?;
+            state.goal_field = goal_field;
+            if self.config.subtask.articulated().is_some() && state.work_handle.is_none() {
+                return Err(TaskError::State(format!(
+                    "{} needs targets in a drawer or the fridge; {} has {} on {receptacle}",
+                    self.config.subtask.name(),
+                    self.config.episodes.display(),
+                    target.object
+                )));
+            }
+            if self.config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
+                state.exempt_gripper_contacts();
+            }
+            self.set_articulations(&mut state, &episode)?;
+            if self.config.subtask.navigation().is_none() {
+                let noise = &self.config.start_noise;
+                let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
+                state.perturb_end_effector(offset)?;
+            }
             if self.config.subtask.starts_holding() {
                 let ee = state.robot.end_effector(state.data())?;
                 state.grasp.attach(index, &mut state.scene.data, &ee)?;
             }
             // A start must be collision-free: one still control step with no contact force.
-            let still = Action::from_normalized(&[0.0; super::action::ACTION_DIM], 0.0)?;
-            state.control_step(&still, GripperMask::NoRelease)?;
+            state.control_step(&Action::still(), GripperMask::NoRelease)?;
             if state.force > 0.0 {
                 continue;
+            }
+            if let Some(nav) = self.config.subtask.navigation() {
+                if navigate::at_goal(nav, &Distances::of(&state)) {
+                    continue;
+                }
             }
             state.force = 0.0;
             state.accumulated_force = 0.0;
@@ -230,13 +341,18 @@ impl RearrangeEnv {
     /// Applies one action. A malformed action is an error and changes nothing, so the
     /// environment stays usable; stepping after the episode ended is an error too.
     pub fn step(&mut self, action: &[f32]) -> Result<StepResult, TaskError> {
-        let action = Action::from_normalized(action, self.config.base_scale)?;
+        let action = match self.action_space() {
+            ActionSpace::Discrete { .. } => Action::from_discrete(action, self.config.base_scale)?,
+            ActionSpace::Continuous { .. } => Action::from_normalized(action, self.config.base_scale)?,
+        };
         if self.done {
             return Err(TaskError::State("no episode is running (it ended, or reset was never called): call reset".into()));
         }
         let state = self.state.as_mut().expect("reset made a state");
         let (reward, success, failure, events) = match state.control_step(&action, self.config.subtask.gripper_mask()) {
-            Ok(events) => {
+            Ok(mut events) => {
+                events.stopped = action.stop;
+                events.base_action = action.normalized_base;
                 let judgement = self.config.subtask.judge(&self.before, state, &events);
                 (judgement.reward, judgement.success, judgement.failure, events)
             }

@@ -1,12 +1,16 @@
 //! The abstract ("magic") grasp of Habitat 2.0: a grasp command snaps the closest graspable
-//! object within reach to the end-effector, and it then follows the end-effector until released
-//! (keeping its orientation in the world). The held object is moved kinematically before every physics step (its free joint
-//! set, its velocity zeroed), so it still pushes what it meets, but it does not touch the robot
-//! holding it: the contact filter in `mujoco/guard.c` reads the held body from the simulation's
-//! user numbers. The shared MuJoCo model is not changed (welds would need a model per
-//! environment in MuJoCo 2.2).
+//! object or articulated handle within reach to the end-effector, and it then follows the
+//! end-effector until released. A held object keeps its orientation in the world; a held handle
+//! moves its drawer or door along its one degree of freedom by as much as the end-effector has
+//! moved along it (slide) or around it (hinge) since the grasp, so it does not jump to the
+//! gripper, and a pull across the joint makes the handle slip away from the gripper.
+//!
+//! What is held is moved kinematically before every physics step (its joint set, its velocity
+//! zeroed), so it still pushes what it meets, but it does not touch the robot holding it: the
+//! contact filter in `mujoco/guard.c` reads the held body from the simulation's user numbers.
+//! The shared MuJoCo model is not changed (welds would need a model per environment in MuJoCo 2.2).
 
-use nalgebra::{Isometry3, UnitQuaternion};
+use nalgebra::{Isometry3, UnitQuaternion, Vector3};
 
 use crate::mujoco::{Data, Model, MujocoError};
 
@@ -28,7 +32,8 @@ impl Graspable {
         Ok(Graspable { body: model.body_id(name)?, qpos: model.joint_qpos_address(joint)?, dof: model.joint_dof_address(joint)? })
     }
 
-    fn set_pose(&self, data: &mut Data, pose: &Isometry3<f64>) {
+    /// Teleports the object to `pose`, at rest.
+    pub fn set_pose(&self, data: &mut Data, pose: &Isometry3<f64>) {
         let t = pose.translation.vector;
         let q = pose.rotation.quaternion();
         data.qpos_mut()[self.qpos..self.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
@@ -36,57 +41,150 @@ impl Graspable {
     }
 }
 
-/// What the gripper holds: index into the graspables and the orientation it was taken at.
+/// The handle of a drawer (slide joint) or door (hinge joint).
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Held {
-    index: usize,
+pub struct Handle {
+    /// The moving body (drawer or door).
+    pub body: usize,
+    pub joint: usize,
+    pub site: usize,
+    qpos: usize,
+    dof: usize,
+    hinge: bool,
+    range: [f64; 2],
+}
+
+impl Handle {
+    /// The articulation whose joint is `joint` and whose handle is the site `site`.
+    pub fn bind(model: &Model, joint: &str, site: &str, range: [f64; 2]) -> Result<Handle, MujocoError> {
+        let id = model.joint_id(joint)?;
+        Ok(Handle {
+            body: model.body_id(joint)?,
+            joint: id,
+            site: model.site_id(site)?,
+            qpos: model.joint_qpos_address(id)?,
+            dof: model.joint_dof_address(id)?,
+            hinge: model.joint_is_hinge(id)?,
+            range,
+        })
+    }
+
+    pub fn is_hinge(&self) -> bool {
+        self.hinge
+    }
+
+    /// The joint position (m or rad).
+    pub fn position(&self, data: &Data) -> f64 {
+        data.qpos()[self.qpos]
+    }
+
+    /// Sets the joint (clamped to its range) and stops it.
+    pub fn set_position(&self, data: &mut Data, q: f64) {
+        data.qpos_mut()[self.qpos] = q.clamp(self.range[0], self.range[1]);
+        data.qvel_mut()[self.dof] = 0.0;
+    }
+
+    /// World position of the handle.
+    pub fn handle_position(&self, data: &Data) -> Vector3<f64> {
+        data.site_pose(self.site).map(|p| p.translation.vector).unwrap_or_default()
+    }
+
+    /// How far the joint moves when a point goes from `from` to `to` (world frame): the
+    /// displacement along a slide's axis, or the signed angle around a hinge's axis.
+    fn motion(&self, data: &Data, from: &Vector3<f64>, to: &Vector3<f64>) -> f64 {
+        let Ok((anchor, axis)) = data.joint_anchor_axis(self.joint) else { return 0.0 };
+        if !self.hinge {
+            return (to - from).dot(&axis);
+        }
+        let flat = |p: &Vector3<f64>| {
+            let r = p - anchor;
+            r - axis * r.dot(&axis)
+        };
+        let (a, b) = (flat(from), flat(to));
+        a.cross(&b).dot(&axis).atan2(a.dot(&b))
+    }
+}
+
+/// What the gripper can hold: an object or a handle, by index into the grasp's lists.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grip {
+    Object(usize),
+    Handle(usize),
+}
+
+/// What the gripper holds, with how it was taken.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Held {
     /// The object's orientation in the world: a held object keeps it (its position is the
     /// end-effector's), so it is put down as it was picked up, upright, however the wrist turns.
-    rotation: UnitQuaternion<f64>,
+    Object { index: usize, rotation: UnitQuaternion<f64> },
+    /// The joint position and end-effector position at the grasp.
+    Handle { index: usize, joint: f64, end_effector: Vector3<f64> },
 }
 
 #[derive(Debug, Clone)]
 pub struct Grasp {
     pub objects: Vec<Graspable>,
+    pub handles: Vec<Handle>,
     held: Option<Held>,
 }
 
 impl Grasp {
-    pub fn new(objects: Vec<Graspable>) -> Grasp {
-        Grasp { objects, held: None }
+    pub fn new(objects: Vec<Graspable>, handles: Vec<Handle>) -> Grasp {
+        Grasp { objects, handles, held: None }
     }
 
-    /// Index (into `objects`) of what is held.
-    pub fn held(&self) -> Option<usize> {
-        self.held.map(|h| h.index)
+    /// What is held.
+    pub fn held(&self) -> Option<Grip> {
+        self.held.map(|h| match h {
+            Held::Object { index, .. } => Grip::Object(index),
+            Held::Handle { index, .. } => Grip::Handle(index),
+        })
     }
 
-    /// Grasps the closest object whose origin lies within [`GRASP_RANGE`] of `end_effector`;
-    /// returns its index, or `None` when nothing is in range.
-    pub fn grasp(&mut self, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<Option<usize>, MujocoError> {
-        let mut best: Option<(usize, f64, Isometry3<f64>)> = None;
+    /// Index (into `objects`) of the object held, if an object is.
+    pub fn held_object(&self) -> Option<usize> {
+        match self.held {
+            Some(Held::Object { index, .. }) => Some(index),
+            _ => None,
+        }
+    }
+
+    /// Grasps the closest object (its origin) or handle (its site) within [`GRASP_RANGE`] of
+    /// `end_effector`; returns what, or `None` when nothing is in range.
+    pub fn grasp(&mut self, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<Option<Grip>, MujocoError> {
+        let ee = end_effector.translation.vector;
+        let mut best: Option<(Grip, f64)> = None;
+        let mut consider = |grip: Grip, position: Vector3<f64>| {
+            let d = (position - ee).norm();
+            if d <= GRASP_RANGE && best.is_none_or(|b| d < b.1) {
+                best = Some((grip, d));
+            }
+        };
         for (i, object) in self.objects.iter().enumerate() {
-            let pose = data.body_pose(object.body)?;
-            let d = (pose.translation.vector - end_effector.translation.vector).norm();
-            if d <= GRASP_RANGE && best.as_ref().is_none_or(|b| d < b.1) {
-                best = Some((i, d, pose));
+            consider(Grip::Object(i), data.body_pose(object.body)?.translation.vector);
+        }
+        for (i, handle) in self.handles.iter().enumerate() {
+            consider(Grip::Handle(i), handle.handle_position(data));
+        }
+        let Some((grip, _)) = best else { return Ok(None) };
+        match grip {
+            Grip::Object(index) => self.attach(index, data, end_effector)?,
+            Grip::Handle(index) => {
+                let handle = self.handles[index];
+                self.held = Some(Held::Handle { index, joint: handle.position(data), end_effector: ee });
+                set_held_body(data, Some(handle.body));
             }
         }
-        let Some((index, _, pose)) = best else { return Ok(None) };
-        self.hold(index, pose.rotation, data, end_effector);
-        Ok(Some(index))
-    }
-
-    fn hold(&mut self, index: usize, rotation: UnitQuaternion<f64>, data: &mut Data, end_effector: &Isometry3<f64>) {
-        self.held = Some(Held { index, rotation });
-        set_held_body(data, Some(self.objects[index].body));
-        self.follow(data, end_effector);
+        Ok(Some(grip))
     }
 
     /// Puts object `index` in the gripper, whatever its distance (a skill that starts holding).
     pub fn attach(&mut self, index: usize, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<(), MujocoError> {
         let pose = data.body_pose(self.objects[index].body)?;
-        self.hold(index, pose.rotation, data, end_effector);
+        self.held = Some(Held::Object { index, rotation: pose.rotation });
+        set_held_body(data, Some(self.objects[index].body));
+        self.follow(data, end_effector);
         Ok(())
     }
 
@@ -95,11 +193,20 @@ impl Grasp {
         set_held_body(data, None);
     }
 
-    /// Puts the held object at the end-effector (call before each physics step).
+    /// Puts the held object at the end-effector, or moves the held handle's joint with it
+    /// (call before each physics step).
     pub fn follow(&self, data: &mut Data, end_effector: &Isometry3<f64>) {
-        if let Some(held) = self.held {
-            let pose = Isometry3::from_parts(end_effector.translation, held.rotation);
-            self.objects[held.index].set_pose(data, &pose);
+        match self.held {
+            Some(Held::Object { index, rotation }) => {
+                let pose = Isometry3::from_parts(end_effector.translation, rotation);
+                self.objects[index].set_pose(data, &pose);
+            }
+            Some(Held::Handle { index, joint, end_effector: at_grasp }) => {
+                let handle = &self.handles[index];
+                let q = joint + handle.motion(data, &at_grasp, &end_effector.translation.vector);
+                handle.set_position(data, q);
+            }
+            None => {}
         }
     }
 }

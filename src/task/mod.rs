@@ -1,14 +1,16 @@
 //! The rearrangement environment (Gymnasium's contract) and the skills' subtasks.
 //!
-//! Built so far: the continuous action space with per-skill gripper masks, the abstract grasp,
-//! collision forces, config-chosen observations (state sensors and depth), the Pick and Place
-//! subtasks with stationary and mobile initial states, and the Pick oracle. The drawer, fridge
-//! and navigation subtasks, navigation's discrete actions, the laser scan, the vector
-//! environment and the other oracles are still to come.
+//! The seven skills' subtasks (Pick, Place, Open/Close drawer, Open/Close fridge, Navigate with
+//! a point or a region goal), each with stationary and mobile initial states; the continuous
+//! and discrete action spaces with per-skill gripper masks; the abstract grasp of objects and
+//! handles; collision forces; config-chosen observations (state, depth, laser); a vector
+//! environment; and the scripted oracles.
 
 pub mod action;
+pub mod articulated;
 pub mod env;
 pub mod grasp;
+pub mod navigate;
 pub mod observation;
 pub mod oracle;
 pub mod pick;
@@ -17,7 +19,7 @@ pub mod state;
 pub mod subtask;
 pub mod vector;
 
-pub use action::{Action, GripperMask};
+pub use action::{Action, ActionSpace, GripperMask};
 pub use env::{EnvConfig, InitialState, RearrangeEnv, StepResult};
 pub use subtask::SubtaskConfig;
 pub use vector::{VectorEnv, VectorStep};

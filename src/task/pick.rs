@@ -9,6 +9,7 @@
 
 use serde::Deserialize;
 
+use super::grasp::Grip;
 use super::state::{Distances, EnvState, StepEvents};
 
 /// The coefficients and thresholds of Pick, all config.
@@ -77,7 +78,7 @@ pub fn success(config: &PickConfig, s: &EnvState) -> bool {
 pub fn failure(config: &PickConfig, s: &EnvState, events: &StepEvents) -> Option<PickFailure> {
     if s.accumulated_force > config.max_accumulated_force {
         Some(PickFailure::TooMuchForce)
-    } else if events.picked.is_some_and(|i| i != s.target) {
+    } else if events.picked.is_some_and(|g| g != Grip::Object(s.target)) {
         Some(PickFailure::WrongObject)
     } else if s.holding_target() && s.ee_to_target() > config.slip_distance {
         Some(PickFailure::Slipped)
@@ -96,7 +97,7 @@ pub fn reward(config: &PickConfig, before: &Distances, s: &EnvState, events: &St
     } else {
         r += config.distance_to_object * (before.ee_to_target - now.ee_to_target);
     }
-    if events.picked == Some(s.target) {
+    if events.picked == Some(Grip::Object(s.target)) {
         r += config.pick_bonus;
     }
     if success(config, s) {

@@ -6,6 +6,7 @@
 
 use serde::Deserialize;
 
+use super::grasp::Grip;
 use super::state::{Distances, EnvState, StepEvents};
 
 #[derive(Debug, Clone, Deserialize)]
@@ -74,7 +75,7 @@ pub fn success(config: &PlaceConfig, s: &EnvState) -> bool {
 pub fn failure(config: &PlaceConfig, s: &EnvState, events: &StepEvents) -> Option<PlaceFailure> {
     if s.accumulated_force > config.max_accumulated_force {
         Some(PlaceFailure::TooMuchForce)
-    } else if events.released == Some(s.target) && s.target_to_goal() > config.place_tolerance {
+    } else if events.released == Some(Grip::Object(s.target)) && s.target_to_goal() > config.place_tolerance {
         Some(PlaceFailure::Dropped)
     } else if s.holding_target() && s.ee_to_target() > config.slip_distance {
         Some(PlaceFailure::Slipped)
@@ -91,7 +92,7 @@ pub fn reward(config: &PlaceConfig, before: &Distances, s: &EnvState, events: &S
     } else {
         r += config.distance_to_rest * (before.ee_to_rest - now.ee_to_rest);
     }
-    if events.released == Some(s.target) && s.target_to_goal() <= config.place_tolerance {
+    if events.released == Some(Grip::Object(s.target)) && s.target_to_goal() <= config.place_tolerance {
         r += config.place_bonus;
     }
     if success(config, s) {

@@ -5,12 +5,13 @@ use nalgebra::Vector3;
 
 use super::TaskError;
 use super::action::{Action, GripperMask};
-use super::grasp::{Grasp, Graspable};
+use super::grasp::{Grasp, Graspable, Grip, Handle};
 use crate::episode::Episode;
 use crate::episode::generator::EpisodeScene;
 use crate::mujoco::Data;
+use crate::robot::base::wrap_angle;
 use crate::robot::{BasePose, Robot, move_base};
-use crate::scene::{Apartment, NavGrid};
+use crate::scene::{Apartment, DistanceField, NavGrid};
 
 /// Physics steps per control step: 120 Hz physics, 30 Hz control (the paper's).
 pub const SUBSTEPS: usize = 4;
@@ -19,12 +20,16 @@ pub const CONTROL_DT: f64 = SUBSTEPS as f64 * crate::PHYSICS_TIMESTEP;
 /// What happened during one control step.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StepEvents {
-    /// Index (into the grasp's objects) of what was grasped this step.
-    pub picked: Option<usize>,
+    /// What was grasped this step.
+    pub picked: Option<Grip>,
     /// What was released this step.
-    pub released: Option<usize>,
+    pub released: Option<Grip>,
     /// The base's translation was refused by the navigation grid.
     pub base_blocked: bool,
+    /// Navigation's stop action was taken.
+    pub stopped: bool,
+    /// The policy's (linear, angular) base command, normalized to [−1, 1].
+    pub base_action: [f64; 2],
 }
 
 /// The distances the rewards difference from one step to the next.
@@ -33,11 +38,26 @@ pub struct Distances {
     pub ee_to_target: f64,
     pub ee_to_rest: f64,
     pub target_to_goal: f64,
+    /// End-effector to the work handle, and the work handle's joint position.
+    pub ee_to_handle: f64,
+    pub joint: f64,
+    /// Geodesic distance from the base to the navigation goal, and the base's angle from
+    /// facing the goal point (rad, absolute).
+    pub geodesic: f64,
+    pub angle: f64,
 }
 
 impl Distances {
     pub fn of(s: &EnvState) -> Distances {
-        Distances { ee_to_target: s.ee_to_target(), ee_to_rest: s.ee_to_rest(), target_to_goal: s.target_to_goal() }
+        Distances {
+            ee_to_target: s.ee_to_target(),
+            ee_to_rest: s.ee_to_rest(),
+            target_to_goal: s.target_to_goal(),
+            ee_to_handle: s.ee_to_handle(),
+            joint: s.work_joint().unwrap_or(0.0),
+            geodesic: s.geodesic_to_goal(),
+            angle: s.angle_to_goal(),
+        }
     }
 }
 
@@ -54,6 +74,11 @@ pub struct EnvState {
     pub target: usize,
     /// The target's start s0 (Pick) or goal s* (Place), world frame.
     pub goal: Vector3<f64>,
+    /// The drawer or door the skill works (index into the grasp's handles): the container of
+    /// the work receptacle.
+    pub work_handle: Option<usize>,
+    /// Navigation's goal cells as a geodesic field (one cell for a point goal).
+    pub goal_field: Option<DistanceField>,
     /// The end-effector's rest position in the base frame.
     pub rest_in_base: Vector3<f64>,
     /// Collision force of the last control step (N) and its sum since reset.
@@ -63,6 +88,9 @@ pub struct EnvState {
     pub steps: usize,
     /// Body ids belonging to the robot.
     robot_bodies: Vec<bool>,
+    /// Contacts between these robot bodies (the gripper) and the work handle's furniture do
+    /// not count as collisions (Open/Close fridge); empty when all count.
+    exempt_gripper: Vec<bool>,
     /// Something was released since reset (Place may not grasp again).
     released_once: bool,
 }
@@ -83,6 +111,14 @@ impl EnvState {
         super::grasp::set_holding_robot(&mut scene.data, robot.base_body);
         let model = &scene.model;
         let objects = episode.objects.iter().map(|o| Graspable::bind(model, &o.name)).collect::<Result<_, _>>()?;
+        let handles = apartment
+            .articulations
+            .iter()
+            .map(|a| Handle::bind(model, &a.shape.joint, &a.shape.handle_site, a.shape.range))
+            .collect::<Result<_, _>>()?;
+        let work_handle = apartment
+            .container_of(work_receptacle)
+            .and_then(|c| apartment.articulations.iter().position(|a| a.shape.name == c.shape.name));
         let robot_bodies = (0..model.nbody()).map(|b| model.body_root(b).is_ok_and(|root| root == robot.base_body)).collect();
         let rest_in_base = robot.end_effector_in_base(&scene.data)?;
         Ok(EnvState {
@@ -91,16 +127,86 @@ impl EnvState {
             grid: apartment.grid.clone(),
             work_receptacle: work_receptacle.to_string(),
             apartment,
-            grasp: Grasp::new(objects),
+            grasp: Grasp::new(objects, handles),
             target,
             goal,
+            work_handle,
+            goal_field: None,
             rest_in_base,
             force: 0.0,
             accumulated_force: 0.0,
             steps: 0,
             robot_bodies,
+            exempt_gripper: Vec::new(),
             released_once: false,
         })
+    }
+
+    /// Stops counting contacts between the gripper and the work handle's furniture as
+    /// collisions (the fridge skills: the gripper works at the door).
+    pub fn exempt_gripper_contacts(&mut self) {
+        let model = &self.scene.model;
+        self.exempt_gripper =
+            (0..model.nbody()).map(|b| self.robot_bodies[b] && model.name(crate::mujoco::ObjKind::Body, b).is_some_and(|n| n.contains("gripper"))).collect();
+    }
+
+    /// The work handle, if the skill has one.
+    pub fn handle(&self) -> Option<&Handle> {
+        self.grasp.handles.get(self.work_handle?)
+    }
+
+    /// The work handle's joint position (m or rad).
+    pub fn work_joint(&self) -> Option<f64> {
+        self.handle().map(|h| h.position(&self.scene.data))
+    }
+
+    /// Whether the gripper holds the work handle.
+    pub fn holding_work_handle(&self) -> bool {
+        self.work_handle.is_some_and(|h| self.grasp.held() == Some(Grip::Handle(h)))
+    }
+
+    pub fn handle_position(&self) -> Option<Vector3<f64>> {
+        self.handle().map(|h| h.handle_position(&self.scene.data))
+    }
+
+    pub fn ee_to_handle(&self) -> f64 {
+        self.handle_position().map_or(f64::INFINITY, |p| (self.ee_position() - p).norm())
+    }
+
+    /// Opens or closes articulation `index` (a teleport), carrying the objects that rest in
+    /// a drawer along with it.
+    pub fn set_articulation(&mut self, index: usize, q: f64, episode: &Episode) -> Result<(), TaskError> {
+        let handle = self.grasp.handles[index];
+        let data = &mut self.scene.data;
+        let before = handle.handle_position(data);
+        handle.set_position(data, q);
+        data.forward()?;
+        let shift = handle.handle_position(data) - before;
+        let name = &self.apartment.articulations[index].shape.name;
+        let inside = |o: &crate::episode::PlacedObject| self.apartment.container_of(&o.receptacle).is_some_and(|c| &c.shape.name == name);
+        if !handle.is_hinge() {
+            for (object, placed) in self.grasp.objects.iter().zip(&episode.objects) {
+                if inside(placed) {
+                    let mut pose = data.body_pose(object.body)?;
+                    pose.translation.vector += shift;
+                    object.set_pose(data, &pose);
+                }
+            }
+            data.forward()?;
+        }
+        Ok(())
+    }
+
+    /// Geodesic distance (m) from the base to navigation's goal cells.
+    pub fn geodesic_to_goal(&self) -> f64 {
+        let (Some(field), Ok(base)) = (&self.goal_field, self.robot.base_pose(&self.scene.data)) else { return f64::INFINITY };
+        self.grid.cell_at(base.x, base.y).map_or(f64::INFINITY, |c| field.at(c))
+    }
+
+    /// How far (rad) the base's heading is from facing the goal point.
+    pub fn angle_to_goal(&self) -> f64 {
+        let Ok(base) = self.robot.base_pose(&self.scene.data) else { return f64::INFINITY };
+        wrap_angle((self.goal.y - base.y).atan2(self.goal.x - base.x) - base.yaw).abs()
     }
 
     pub fn data(&self) -> &Data {
@@ -108,7 +214,7 @@ impl EnvState {
     }
 
     pub fn holding_target(&self) -> bool {
-        self.grasp.held() == Some(self.target)
+        self.grasp.held() == Some(Grip::Object(self.target))
     }
 
     pub fn ee_position(&self) -> Vector3<f64> {
@@ -151,14 +257,20 @@ impl EnvState {
         Ok(())
     }
 
-    /// Sum of the normal forces between the robot (or what it holds) and everything else.
+    /// Sum of the normal forces between the robot (or the object it holds) and everything
+    /// else, less the exempt gripper contacts.
     fn collision_force(&self) -> f64 {
-        let held = self.grasp.held().map(|i| self.grasp.objects[i].body);
+        let held = self.grasp.held_object().map(|i| self.grasp.objects[i].body);
         let ours = |b: usize| self.robot_bodies[b] || Some(b) == held;
+        let model = &self.scene.model;
+        let container = self.handle().and_then(|h| model.body_root(h.body).ok());
+        let exempt = |gripper: usize, other: usize| {
+            self.exempt_gripper.get(gripper).copied().unwrap_or(false) && container.is_some() && model.body_root(other).ok() == container
+        };
         self.scene
             .data
             .contacts()
-            .filter(|c| ours(c.body1) != ours(c.body2))
+            .filter(|c| ours(c.body1) != ours(c.body2) && !exempt(c.body1, c.body2) && !exempt(c.body2, c.body1))
             .map(|c| c.force.dot(&c.normal).abs())
             .sum()
     }
@@ -180,9 +292,9 @@ impl EnvState {
             None if action.gripper > 0.0 && !(mask == GripperMask::NoRegrasp && self.released_once) => {
                 events.picked = self.grasp.grasp(data, &ee)?;
             }
-            Some(index) if action.gripper < 0.0 && mask != GripperMask::NoRelease => {
+            Some(grip) if action.gripper < 0.0 && mask != GripperMask::NoRelease => {
                 self.grasp.release(data);
-                events.released = Some(index);
+                events.released = Some(grip);
             }
             _ => {}
         }

@@ -1,20 +1,25 @@
 //! The subtasks an environment can pose, each a config with its four parts (initial state,
 //! reward, success, failure) in its own module; this enum only routes to them.
 
-use nalgebra::Vector3;
 use serde::Deserialize;
 
 use super::action::GripperMask;
+use super::articulated::{self, Articulated, ArticulatedConfig, ArticulatedParams};
+use super::navigate::{self, NavigateConfig, Towards};
 use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
 use super::state::{Distances, EnvState, StepEvents};
-use crate::episode::Target;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum SubtaskConfig {
     Pick(PickConfig),
     Place(PlaceConfig),
+    OpenDrawer(ArticulatedConfig),
+    CloseDrawer(ArticulatedConfig),
+    OpenFridge(ArticulatedConfig),
+    CloseFridge(ArticulatedConfig),
+    Navigate(NavigateConfig),
 }
 
 /// What one step earned and whether it ended the subtask.
@@ -30,22 +35,36 @@ impl SubtaskConfig {
         match self {
             SubtaskConfig::Pick(_) => "pick",
             SubtaskConfig::Place(_) => "place",
+            SubtaskConfig::Navigate(_) => "navigate",
+            other => other.articulated().map_or("?", |(skill, _)| skill.name()),
         }
     }
 
-    /// Where the skill works: the target's start s0 (Pick) or its goal s* (Place).
-    pub fn goal(&self, target: &Target) -> Vector3<f64> {
+    /// The Open/Close skill and its overrides, if this is one.
+    pub fn articulated(&self) -> Option<(Articulated, &ArticulatedConfig)> {
         match self {
-            SubtaskConfig::Pick(_) => Vector3::from(target.start),
-            SubtaskConfig::Place(_) => Vector3::from(target.goal),
+            SubtaskConfig::OpenDrawer(c) => Some((Articulated::OpenDrawer, c)),
+            SubtaskConfig::CloseDrawer(c) => Some((Articulated::CloseDrawer, c)),
+            SubtaskConfig::OpenFridge(c) => Some((Articulated::OpenFridge, c)),
+            SubtaskConfig::CloseFridge(c) => Some((Articulated::CloseFridge, c)),
+            _ => None,
         }
     }
 
-    /// The receptacle the skill works at.
-    pub fn receptacle<'a>(&self, target: &'a Target) -> &'a str {
+    pub fn navigation(&self) -> Option<&NavigateConfig> {
         match self {
-            SubtaskConfig::Pick(_) => &target.start_receptacle,
-            SubtaskConfig::Place(_) => &target.goal_receptacle,
+            SubtaskConfig::Navigate(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// Which end of the target the skill works at: its start s0 (Pick, Open, Close) or its
+    /// goal s* (Place); navigation says in its config (`Towards::Either`: the env draws).
+    pub fn towards(&self) -> Towards {
+        match self {
+            SubtaskConfig::Place(_) => Towards::Goal,
+            SubtaskConfig::Navigate(c) => c.towards,
+            _ => Towards::Start,
         }
     }
 
@@ -59,6 +78,7 @@ impl SubtaskConfig {
         match self {
             SubtaskConfig::Pick(_) => GripperMask::NoRelease,
             SubtaskConfig::Place(_) => GripperMask::NoRegrasp,
+            _ => GripperMask::Free,
         }
     }
 
@@ -74,6 +94,20 @@ impl SubtaskConfig {
                 success: place::success(c, s),
                 failure: place::failure(c, s, events).map(|f| f.name()),
             },
+            SubtaskConfig::Navigate(c) => Judgement {
+                reward: navigate::reward(c, before, s, events),
+                success: navigate::success(c, s, events),
+                failure: navigate::failure(c, s, events),
+            },
+            other => {
+                let (skill, config) = other.articulated().expect("the other subtasks are Open/Close");
+                let p = ArticulatedParams::of(skill, config);
+                Judgement {
+                    reward: articulated::reward(&p, skill, before, s, events),
+                    success: articulated::success(&p, s),
+                    failure: articulated::failure(&p, skill, before, s, events).map(|f| f.name()),
+                }
+            }
         }
     }
 }

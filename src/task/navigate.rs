@@ -1,0 +1,144 @@
+//! Navigate(s), with the paper's two rewards (Section 4.2, Eqs. 1 and 2):
+//!
+//! point goal:  r_t = −Δ_geo(g) − λ_ang Δ_ang·I[d_geo ≤ D̃] + λ_succ I_succ − r_slack
+//! region goal: r_t = −Δ_geo({g}) + λ_succ I_succ − min(λ_col C_t, 0.2) − r_slack
+//!
+//! The goal is where the next manipulation skill starts: a region (the mobile skills' start
+//! candidates: cells within 0.8 m of an object on an open receptacle, or a box in front of the
+//! fridge or the drawer) or one point of it (where the stationary skill would start). Success
+//! needs the stop action, within the distance and angle thresholds. Both rewards are one
+//! formula here: the point-goal ablation with a collision penalty is a config.
+
+use serde::Deserialize;
+
+use super::state::{Distances, EnvState, StepEvents};
+use crate::scene::{Apartment, Cell, NavGrid};
+
+/// Which navigation goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalKind {
+    Point,
+    Region,
+}
+
+/// Which end of a target the skill navigates to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Towards {
+    /// The object's start s0 (before Pick, Open).
+    Start,
+    /// Its goal s* (before Place).
+    Goal,
+    /// Either, drawn per episode.
+    Either,
+}
+
+/// Navigate's goal, coefficients and thresholds. The defaults are the region goal's; the
+/// point-goal configs set the rest (see `configs/skills/navigate_point.toml`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NavigateConfig {
+    pub goal: GoalKind,
+    pub towards: Towards,
+    /// Open receptacles: the region is the navigable cells within this distance (m).
+    pub region_radius: f64,
+    /// Success: within this geodesic distance (m) and angle (rad) of the goal, stop called.
+    pub success_distance: f64,
+    pub success_angle: f64,
+    pub success_bonus: f64,
+    /// λ_ang, and D̃: the angular term counts within this geodesic distance.
+    pub angle_coefficient: f64,
+    pub angle_radius: f64,
+    /// λ_col and the cap of the collision penalty.
+    pub collision_coefficient: f64,
+    pub max_collision_penalty: f64,
+    pub slack: f64,
+}
+
+impl Default for NavigateConfig {
+    fn default() -> NavigateConfig {
+        NavigateConfig {
+            goal: GoalKind::Region,
+            towards: Towards::Either,
+            region_radius: 0.8,
+            success_distance: 0.1,
+            success_angle: 0.25,
+            success_bonus: 2.5,
+            angle_coefficient: 0.0,
+            angle_radius: 0.9,
+            collision_coefficient: 0.001,
+            max_collision_penalty: 0.2,
+            slack: 0.002,
+        }
+    }
+}
+
+/// The region in front of the fridge (its frame) and of a drawer (its handle's frame) that the
+/// mobile skills start from (hab-m3-facts.md).
+pub const FRIDGE_REGION: [[f64; 2]; 2] = [[1.0, -0.5], [1.8, 0.5]];
+pub const DRAWER_REGION: [[f64; 2]; 2] = [[0.30, -0.35], [0.45, 0.35]];
+
+/// The navigable cells the skill at `receptacle` (around `target`) may start from: inside the
+/// box in front of its container, or within `radius` of the target on an open receptacle.
+pub fn region_cells(apartment: &Apartment, receptacle: &str, target: [f64; 2], radius: f64) -> Vec<Cell> {
+    let grid = &apartment.grid;
+    match apartment.container_of(receptacle) {
+        Some(container) if container.shape.name.starts_with("fridge") => {
+            let [min, max] = FRIDGE_REGION;
+            grid.cells_in_box(&container.furniture_frame, min, max)
+        }
+        Some(container) => {
+            let [min, max] = DRAWER_REGION;
+            grid.cells_in_box(&container.handle_frame, min, max)
+        }
+        None => grid.cells_within(target[0], target[1], radius),
+    }
+}
+
+/// One point of the region: the cell nearest the target (open receptacles) or nearest the
+/// box's middle (containers), where a stationary skill would start.
+pub fn point_cell(grid: &NavGrid, region: &[Cell], target: [f64; 2], container: bool) -> Option<Cell> {
+    let aim = if container {
+        let n = region.len().max(1) as f64;
+        let (sx, sy) = region.iter().map(|c| grid.center(*c)).fold((0.0, 0.0), |(x, y), [cx, cy]| (x + cx, y + cy));
+        [sx / n, sy / n]
+    } else {
+        target
+    };
+    region.iter().copied().min_by(|a, b| {
+        let d = |c: &Cell| {
+            let [x, y] = grid.center(*c);
+            (x - aim[0]).hypot(y - aim[1])
+        };
+        d(a).total_cmp(&d(b))
+    })
+}
+
+pub fn at_goal(config: &NavigateConfig, d: &Distances) -> bool {
+    d.geodesic <= config.success_distance && d.angle <= config.success_angle
+}
+
+pub fn success(config: &NavigateConfig, s: &EnvState, events: &StepEvents) -> bool {
+    events.stopped && at_goal(config, &Distances::of(s))
+}
+
+/// Stopping anywhere but the goal ends the skill unsuccessfully.
+pub fn failure(config: &NavigateConfig, s: &EnvState, events: &StepEvents) -> Option<&'static str> {
+    (events.stopped && !success(config, s, events)).then_some("stopped away from the goal")
+}
+
+pub fn reward(config: &NavigateConfig, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+    let now = Distances::of(s);
+    // Off the grid's field (never, for a base the grid moves), count no progress.
+    let progress = if now.geodesic.is_finite() && before.geodesic.is_finite() { before.geodesic - now.geodesic } else { 0.0 };
+    let mut r = progress;
+    if now.geodesic <= config.angle_radius && before.angle.is_finite() {
+        r -= config.angle_coefficient * (now.angle - before.angle);
+    }
+    if success(config, s, events) {
+        r += config.success_bonus;
+    }
+    r -= (config.collision_coefficient * s.force).min(config.max_collision_penalty);
+    r - config.slack
+}
