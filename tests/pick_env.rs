@@ -189,14 +189,15 @@ fn the_same_seed_gives_the_same_trajectory() {
 
 #[test]
 fn the_pick_oracle_succeeds_and_the_success_check_fires() {
-    use m3::task::oracle::{Oracle, OracleTask};
+    use m3::task::oracle::Oracle;
     // Ten fixed starts of the mobile variant; the oracle is deterministic, so is the count
     // (9 of 10 when this test was written; 90 of 100 over seeds 0–99, see BENCHMARKS.md).
-    let mut env = RearrangeEnv::new(EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap()).unwrap();
+    let config = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    let mut env = RearrangeEnv::new(config.clone()).unwrap();
     let mut successes = 0;
     for seed in 0..10 {
         env.reset(Some(seed)).unwrap();
-        let mut oracle = Oracle::new(OracleTask::Pick, true);
+        let mut oracle = Oracle::for_config(&config);
         loop {
             let action = oracle.act(env.state().unwrap());
             let result = env.step(&action).unwrap();

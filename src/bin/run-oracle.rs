@@ -7,8 +7,8 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::ProgressBar;
-use m3::task::oracle::{Oracle, OracleTask};
-use m3::task::{EnvConfig, InitialState, RearrangeEnv, SubtaskConfig};
+use m3::task::oracle::Oracle;
+use m3::task::{EnvConfig, RearrangeEnv};
 
 #[derive(Parser, Debug)]
 #[command(about = "Run the oracle of a skill config on sampled initial states and report its success rate")]
@@ -26,18 +26,14 @@ struct Args {
 
 fn run(args: &Args) -> m3::cli::Outcome {
     let config = EnvConfig::from_file(&args.config)?;
-    let mobile = config.initial_state == InitialState::Mobile;
-    let task = match config.subtask {
-        SubtaskConfig::Pick(_) => OracleTask::Pick,
-        SubtaskConfig::Place(_) => OracleTask::Place,
-    };
+    let fresh_oracle = Oracle::for_config(&config);
     let mut env = RearrangeEnv::new(config)?;
     let bar = ProgressBar::new(args.runs as u64);
     let (mut successes, mut steps) = (0, 0);
     let mut endings: BTreeMap<String, usize> = BTreeMap::new();
     for i in 0..args.runs {
         env.reset(Some(args.seed + i as u64))?;
-        let mut oracle = Oracle::new(task, mobile);
+        let mut oracle = fresh_oracle.clone();
         loop {
             let action = oracle.act(env.state().expect("reset made a state"));
             let result = env.step(&action)?;

@@ -267,11 +267,18 @@ impl Data {
     /// The translational Jacobian of site `id` (3 × nv, row-major): how the site's world position
     /// moves per unit velocity of each dof, as of the last forward.
     pub fn site_jacobian(&self, id: usize) -> Result<Vec<f64>, MujocoError> {
+        Ok(self.site_jacobians(id)?.0)
+    }
+
+    /// The translational and rotational Jacobians of site `id` (each 3 × nv, row-major): how
+    /// its world position and orientation (angular velocity) move per unit velocity of each dof.
+    pub fn site_jacobians(&self, id: usize) -> Result<(Vec<f64>, Vec<f64>), MujocoError> {
         self.model.check_id(ObjKind::Site, id)?;
         let mut jacp = vec![0.0; 3 * self.model.nv()];
-        // SAFETY: valid model, data and site id; jacp has 3 × nv entries; jacr may be null.
-        unsafe { ffi::mj_jacSite(self.model.as_ptr(), self.raw, jacp.as_mut_ptr(), std::ptr::null_mut(), id as i32) };
-        Ok(jacp)
+        let mut jacr = vec![0.0; 3 * self.model.nv()];
+        // SAFETY: valid model, data and site id; jacp and jacr have 3 × nv entries.
+        unsafe { ffi::mj_jacSite(self.model.as_ptr(), self.raw, jacp.as_mut_ptr(), jacr.as_mut_ptr(), id as i32) };
+        Ok((jacp, jacr))
     }
 
     /// The model's user numbers in this data (`<size nuserdata>`): MuJoCo never touches them;

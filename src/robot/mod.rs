@@ -257,6 +257,33 @@ impl Robot {
         Ok(std::array::from_fn(|i| dq[i]))
     }
 
+    /// Like [`Robot::inverse_kinematics_step`], also turning the gripper's forward axis (the
+    /// end-effector's +x) toward `pointing` (world frame, a unit vector), `weight` metres of
+    /// position error per radian: a 6-row damped least squares on the translational and
+    /// rotational Jacobians (the roll about the gripper's axis held).
+    pub fn inverse_kinematics_step_pointing(
+        &self,
+        data: &Data,
+        error: Vector3<f64>,
+        pointing: Vector3<f64>,
+        weight: f64,
+        damping: f64,
+    ) -> Result<[f64; 7], MujocoError> {
+        let (jacp, jacr) = data.site_jacobians(self.end_effector_site)?;
+        let nv = data.model().nv();
+        let j = nalgebra::SMatrix::<f64, 6, 7>::from_fn(|row, col| {
+            let dof = self.arm_dofs[col];
+            if row < 3 { jacp[row * nv + dof] } else { weight * jacr[(row - 3) * nv + dof] }
+        });
+        let forward = self.end_effector(data)?.rotation * Vector3::x();
+        let turn = forward.cross(&pointing) * weight;
+        let target = nalgebra::Vector6::new(error.x, error.y, error.z, turn.x, turn.y, turn.z);
+        let jjt = j * j.transpose() + nalgebra::Matrix6::identity() * damping * damping;
+        let inverse = jjt.try_inverse().unwrap_or_else(nalgebra::Matrix6::zeros);
+        let dq = j.transpose() * inverse * target;
+        Ok(std::array::from_fn(|i| dq[i]))
+    }
+
     /// The base pose (as of the last forward or step).
     pub fn base_pose(&self, data: &Data) -> Result<BasePose, MujocoError> {
         Ok(BasePose::from_isometry(&data.body_pose(self.base_body)?))

@@ -148,6 +148,17 @@ pub struct Articulation {
     pub furniture_frame: Isometry3<f64>,
 }
 
+impl Articulation {
+    /// The frame the regions in front of it are given in (hab-m3-facts.md): a drawer's handle
+    /// (closed), a door's furniture.
+    pub fn region_frame(&self) -> Isometry3<f64> {
+        match self.shape.kind {
+            super::ArticulationKind::Drawer => self.handle_frame,
+            super::ArticulationKind::Door => self.furniture_frame,
+        }
+    }
+}
+
 /// One apartment: its walls, furniture, receptacles, articulations and navigation grid.
 #[derive(Debug, Clone)]
 pub struct Apartment {

@@ -79,10 +79,19 @@ impl ReceptacleShape {
     }
 }
 
+/// Which kind of articulation: a sliding drawer or a hinged door.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArticulationKind {
+    Drawer,
+    Door,
+}
+
 /// A drawer or door: its joint, and the site on its handle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArticulationShape {
     pub name: String,
+    pub kind: ArticulationKind,
     pub joint: String,
     pub handle_site: String,
     /// The handle site in the furniture's frame, closed.
@@ -241,6 +250,7 @@ impl FurnitureKind {
                     .inside(&drawer_name));
                     articulations.push(ArticulationShape {
                         name: drawer_name.clone(),
+                        kind: ArticulationKind::Drawer,
                         joint: drawer_name.clone(),
                         handle_site: format!("{drawer_name}_handle"),
                         handle_offset: Vector3::new(0.33, y, 0.775),
@@ -322,6 +332,7 @@ impl FurnitureKind {
                 .inside("fridge_door"));
                 articulations.push(ArticulationShape {
                     name: "fridge_door".into(),
+                    kind: ArticulationKind::Door,
                     joint: "fridge_door".into(),
                     handle_site: "fridge_handle".into(),
                     handle_offset: Vector3::new(0.375 + 0.07, 0.4 - 0.735, 1.0),

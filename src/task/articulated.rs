@@ -6,7 +6,7 @@
 //!       − I_out − 0.004 ‖a_base‖₁
 //!
 //! "done" is open (Open skills) or closed (Close skills): the joint within the skill's
-//! tolerance of its goal; c_r is 2 for the drawers and 1 for the fridge.
+//! tolerance of its goal, or past it; c_r is 2 for the drawers and 1 for the fridge.
 
 use serde::Deserialize;
 
@@ -71,6 +71,9 @@ pub struct ArticulatedConfig {
 /// The resolved parameters of one skill.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArticulatedParams {
+    /// Open skills are done at `goal − tolerance` or beyond, Close skills at `goal + tolerance`
+    /// or below (the predicates of the evaluation appendix).
+    pub opens: bool,
     pub goal: f64,
     pub tolerance: f64,
     pub distance_to_handle: f64,
@@ -107,6 +110,7 @@ impl ArticulatedParams {
         // face (0.375 m from its centre).
         let region = if fridge { [[0.375, -1.6], [2.375, 1.6]] } else { [[0.0, -1.5], [2.0, 1.5]] };
         ArticulatedParams {
+            opens: skill.opens(),
             goal: config.goal.unwrap_or(goal),
             tolerance: config.tolerance.unwrap_or(tolerance),
             distance_to_handle: config.distance_to_handle.unwrap_or(2.0),
@@ -128,9 +132,9 @@ impl ArticulatedParams {
         }
     }
 
-    /// The joint within tolerance of the goal (open, or closed).
+    /// The joint within tolerance of the goal or past it (open, or closed).
     pub fn done(&self, joint: f64) -> bool {
-        (joint - self.goal).abs() <= self.tolerance
+        if self.opens { joint >= self.goal - self.tolerance } else { joint <= self.goal + self.tolerance }
     }
 }
 
@@ -164,24 +168,23 @@ pub fn success(p: &ArticulatedParams, s: &EnvState) -> bool {
 }
 
 /// Whether the base stands in the allowed region.
-pub fn in_region(p: &ArticulatedParams, skill: Articulated, s: &EnvState) -> bool {
+pub fn in_region(p: &ArticulatedParams, s: &EnvState) -> bool {
     let Some(index) = s.work_handle else { return false };
-    let articulation = &s.apartment.articulations[index];
-    let frame = if skill.is_fridge() { articulation.furniture_frame } else { articulation.handle_frame };
+    let frame = s.apartment.articulations[index].region_frame();
     let Ok(base) = s.robot.base_pose(s.data()) else { return false };
     let local = frame.inverse_transform_point(&nalgebra::Point3::new(base.x, base.y, frame.translation.z));
     let [[x0, y0], [x1, y1]] = p.allowed_region;
     (x0..=x1).contains(&local.x) && (y0..=y1).contains(&local.y)
 }
 
-pub fn failure(p: &ArticulatedParams, skill: Articulated, before: &Distances, s: &EnvState, events: &StepEvents) -> Option<ArticulatedFailure> {
+pub fn failure(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> Option<ArticulatedFailure> {
     let joint = s.work_joint()?;
     let work = s.work_handle.map(Grip::Handle);
     if events.picked.is_some() && events.picked != work {
         Some(ArticulatedFailure::WrongGrasp)
     } else if s.holding_work_handle() && s.ee_to_handle() > p.slip_distance {
         Some(ArticulatedFailure::Slipped)
-    } else if !in_region(p, skill, s) {
+    } else if !in_region(p, s) {
         Some(ArticulatedFailure::OutOfRegion)
     } else if p.done(before.joint) && !p.done(joint) {
         Some(ArticulatedFailure::Undone)
@@ -195,7 +198,7 @@ pub fn failure(p: &ArticulatedParams, skill: Articulated, before: &Distances, s:
 }
 
 /// The reward of the step from `before` to `s`.
-pub fn reward(p: &ArticulatedParams, skill: Articulated, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+pub fn reward(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
     let now = Distances::of(s);
     let done = p.done(now.joint);
     let work = s.work_handle.map(Grip::Handle);
@@ -221,7 +224,7 @@ pub fn reward(p: &ArticulatedParams, skill: Articulated, before: &Distances, s: 
     if p.max_accumulated_force.is_some_and(|limit| s.accumulated_force > limit) {
         r -= p.accumulated_force_penalty;
     }
-    match failure(p, skill, before, s, events) {
+    match failure(p, before, s, events) {
         Some(ArticulatedFailure::WrongGrasp) => r -= p.wrong_grasp_penalty,
         Some(ArticulatedFailure::Slipped) => r -= p.slip_penalty,
         Some(ArticulatedFailure::OutOfRegion) => r -= p.out_of_region_penalty,

@@ -19,7 +19,7 @@ use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Apartment, Cell, DistanceField};
+use crate::scene::{Apartment, ArticulationKind, Cell, DistanceField};
 
 /// Where a skill starts (the paper's stationary and mobile variants).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -34,6 +34,34 @@ pub enum InitialState {
     Region,
     /// Any navigable cell, any heading (navigation).
     Anywhere,
+}
+
+/// Where a skill's targets rest (at the end it works: s0, or s* for Place).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetIn {
+    Drawer,
+    Fridge,
+    /// An open receptacle (table, counter, sofa…).
+    Open,
+}
+
+impl TargetIn {
+    fn of(apartment: &Apartment, receptacle: &str) -> TargetIn {
+        match apartment.container_of(receptacle).map(|c| c.shape.kind) {
+            Some(ArticulationKind::Drawer) => TargetIn::Drawer,
+            Some(ArticulationKind::Door) => TargetIn::Fridge,
+            None => TargetIn::Open,
+        }
+    }
+
+    fn describe(self) -> &'static str {
+        match self {
+            TargetIn::Drawer => "in a drawer",
+            TargetIn::Fridge => "in the fridge",
+            TargetIn::Open => "on an open receptacle",
+        }
+    }
 }
 
 /// Noise on every start (hab-m3-facts.md): Gaussian, clipped.
@@ -81,6 +109,8 @@ pub struct EnvConfig {
     /// The joint of the target's container (drawer: m, fridge door: rad) starts drawn
     /// uniformly from this range; unset, it stays as the episode has it.
     pub container_joint: Option<[f64; 2]>,
+    /// Only targets resting here (default: the Open/Close skills' container, else any).
+    pub target_in: Option<TargetIn>,
     /// Every other drawer is, with probability one half, opened up to this much (m): Close
     /// drawer's "random subset of other drawers slightly open".
     pub other_drawers_open: Option<f64>,
@@ -168,7 +198,7 @@ fn navigation_goal(nav: &NavigateConfig, apartment: &Apartment, receptacle: &str
 }
 
 /// How many starts to try before giving up on an episode's target.
-const START_TRIES: usize = 20;
+const START_TRIES: usize = 50;
 
 impl RearrangeEnv {
     pub fn new(config: EnvConfig) -> Result<RearrangeEnv, TaskError> {
@@ -222,8 +252,7 @@ impl RearrangeEnv {
                 let Some(container) = apartment.container_of(receptacle) else {
                     return Err(TaskError::State(format!("a region start needs a container, and receptacle {receptacle} has none")));
                 };
-                let frame = if container.shape.name.starts_with("fridge") { container.furniture_frame } else { container.handle_frame };
-                pick(grid.cells_in_box(&frame, min, max), &mut self.rng)
+                pick(grid.cells_in_box(&container.region_frame(), min, max), &mut self.rng)
             }
         };
         let Some(cell) = cell else { return Ok(None) };
@@ -241,6 +270,14 @@ impl RearrangeEnv {
             self.rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)
         };
         Ok(Some(BasePose::new(x, y, yaw)))
+    }
+
+    /// Which targets the skill may work: the config's choice, else a drawer for the drawer
+    /// skills and the fridge for the fridge skills.
+    fn target_in(&self) -> Option<TargetIn> {
+        self.config.target_in.or_else(|| {
+            self.config.subtask.articulated().map(|(skill, _)| if skill.is_fridge() { TargetIn::Fridge } else { TargetIn::Drawer })
+        })
     }
 
     /// Sets the container and the other drawers as the config asks.
@@ -269,21 +306,33 @@ impl RearrangeEnv {
         }
         for _ in 0..START_TRIES {
             let episode = self.episodes[self.rng.random_range(0..self.episodes.len())].clone();
-            let target = &episode.targets[self.rng.random_range(0..episode.targets.len())];
-            let index = episode.objects.iter().position(|o| o.name == target.object).ok_or_else(|| {
-                TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
-            })?;
             let at_start = match self.config.subtask.towards() {
                 Towards::Start => true,
                 Towards::Goal => false,
                 Towards::Either => self.rng.random_bool(0.5),
             };
+            let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
+            let wanted = self.target_in();
+            let candidates: Vec<&crate::episode::Target> = episode
+                .targets
+                .iter()
+                .filter(|t| {
+                    let receptacle = if at_start { &t.start_receptacle } else { &t.goal_receptacle };
+                    wanted.is_none_or(|w| w == TargetIn::of(&apartment, receptacle))
+                })
+                .collect();
+            if candidates.is_empty() {
+                continue;
+            }
+            let target = candidates[self.rng.random_range(0..candidates.len())];
+            let index = episode.objects.iter().position(|o| o.name == target.object).ok_or_else(|| {
+                TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
+            })?;
             let (goal, receptacle) = if at_start {
                 (Vector3::from(target.start), target.start_receptacle.clone())
             } else {
                 (Vector3::from(target.goal), target.goal_receptacle.clone())
             };
-            let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
             let goal_field = match self.config.subtask.navigation() {
                 Some(nav) => match navigation_goal(nav, &apartment, &receptacle, goal) {
                     Some(field) => Some(field),
@@ -294,14 +343,6 @@ impl RearrangeEnv {
             let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };
             let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
             state.goal_field = goal_field;
-            if self.config.subtask.articulated().is_some() && state.work_handle.is_none() {
-                return Err(TaskError::State(format!(
-                    "{} needs targets in a drawer or the fridge; {} has {} on {receptacle}",
-                    self.config.subtask.name(),
-                    self.config.episodes.display(),
-                    target.object
-                )));
-            }
             if self.config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
                 state.exempt_gripper_contacts();
             }
@@ -335,7 +376,14 @@ impl RearrangeEnv {
             self.done = false;
             return Ok(observation);
         }
-        Err(TaskError::State(format!("no collision-free start found in {START_TRIES} tries")))
+        Err(TaskError::State(match self.target_in() {
+            Some(wanted) => format!(
+                "no collision-free start found in {START_TRIES} tries (targets {} in {})",
+                wanted.describe(),
+                self.config.episodes.display()
+            ),
+            None => format!("no collision-free start found in {START_TRIES} tries"),
+        }))
     }
 
     /// Applies one action. A malformed action is an error and changes nothing, so the

@@ -12,7 +12,7 @@
 use serde::Deserialize;
 
 use super::state::{Distances, EnvState, StepEvents};
-use crate::scene::{Apartment, Cell, NavGrid};
+use crate::scene::{Apartment, ArticulationKind, Cell, NavGrid};
 
 /// Which navigation goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -83,17 +83,12 @@ pub const DRAWER_REGION: [[f64; 2]; 2] = [[0.30, -0.35], [0.45, 0.35]];
 /// box in front of its container, or within `radius` of the target on an open receptacle.
 pub fn region_cells(apartment: &Apartment, receptacle: &str, target: [f64; 2], radius: f64) -> Vec<Cell> {
     let grid = &apartment.grid;
-    match apartment.container_of(receptacle) {
-        Some(container) if container.shape.name.starts_with("fridge") => {
-            let [min, max] = FRIDGE_REGION;
-            grid.cells_in_box(&container.furniture_frame, min, max)
-        }
-        Some(container) => {
-            let [min, max] = DRAWER_REGION;
-            grid.cells_in_box(&container.handle_frame, min, max)
-        }
-        None => grid.cells_within(target[0], target[1], radius),
-    }
+    let Some(container) = apartment.container_of(receptacle) else { return grid.cells_within(target[0], target[1], radius) };
+    let [min, max] = match container.shape.kind {
+        ArticulationKind::Door => FRIDGE_REGION,
+        ArticulationKind::Drawer => DRAWER_REGION,
+    };
+    grid.cells_in_box(&container.region_frame(), min, max)
 }
 
 /// One point of the region: the cell nearest the target (open receptacles) or nearest the

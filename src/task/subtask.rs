@@ -103,9 +103,9 @@ impl SubtaskConfig {
                 let (skill, config) = other.articulated().expect("the other subtasks are Open/Close");
                 let p = ArticulatedParams::of(skill, config);
                 Judgement {
-                    reward: articulated::reward(&p, skill, before, s, events),
+                    reward: articulated::reward(&p, before, s, events),
                     success: articulated::success(&p, s),
-                    failure: articulated::failure(&p, skill, before, s, events).map(|f| f.name()),
+                    failure: articulated::failure(&p, before, s, events).map(|f| f.name()),
                 }
             }
         }

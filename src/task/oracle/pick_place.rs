@@ -1,7 +1,3 @@
-//! Scripted controllers with privileged state, speaking the policies' action interface. They
-//! prove that a subtask can be done and that its success check fires, and they are the first
-//! "method" the chaining runner evaluates.
-//!
 //! The Pick and Place oracles: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
 //! object (or goal), turn to face it, bring the end-effector 8 cm above the object with damped
 //! least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above first; the
@@ -12,8 +8,9 @@
 
 use nalgebra::Vector3;
 
-use super::action::{ACTION_DIM, ARM_SCALE};
-use super::state::EnvState;
+use super::{follow_field, reach, toward_rest_pose};
+use crate::task::action::ACTION_DIM;
+use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
 use crate::scene::{Cell, DistanceField};
 
@@ -39,8 +36,6 @@ const ABOVE: f64 = 0.08;
 const PLACE_ABOVE: f64 = 0.03;
 /// Grasp once the end-effector is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.04;
-/// Damping of the least-squares inverse kinematics.
-const LAMBDA: f64 = 0.05;
 
 /// Which subtask an oracle does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,7 +45,7 @@ pub enum OracleTask {
 }
 
 #[derive(Debug, Clone)]
-pub struct Oracle {
+pub struct PickPlaceOracle {
     task: OracleTask,
     /// The standoff ring's geodesic field and its radii, made at the first drive.
     field: Option<(DistanceField, std::ops::Range<f64>)>,
@@ -66,9 +61,9 @@ pub struct Oracle {
     mobile: bool,
 }
 
-impl Oracle {
-    pub fn new(task: OracleTask, mobile: bool) -> Oracle {
-        Oracle { task, field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
+impl PickPlaceOracle {
+    pub fn new(task: OracleTask, mobile: bool) -> PickPlaceOracle {
+        PickPlaceOracle { task, field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
     }
 
     /// The action for the current state.
@@ -83,7 +78,7 @@ impl Oracle {
     /// Lift (the held object, or the emptied gripper) clear of the furniture, back away, then
     /// back to rest: in a straight line, then joint by joint.
     fn return_to_rest(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
-        let mut action = [0.0f32; ACTION_DIM];
+        let action = [0.0f32; ACTION_DIM];
         let data = s.data();
         let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
         if !self.lifted {
@@ -92,7 +87,7 @@ impl Oracle {
             if error.norm() < CLOSE_ENOUGH || self.lift_steps > MAX_LIFT_STEPS {
                 self.lifted = true;
             } else {
-                return self.reach(s, error).unwrap_or(action);
+                return reach(s, error).unwrap_or(action);
             }
         }
         // Back away from the furniture (mobile), so that the object clears it at rest height.
@@ -113,14 +108,10 @@ impl Oracle {
             let rest = base * nalgebra::Point3::from(s.rest_in_base);
             let error = rest.coords - s.ee_position();
             if error.norm() > CLOSE_ENOUGH {
-                return self.reach(s, error).unwrap_or(action);
+                return reach(s, error).unwrap_or(action);
             }
         }
-        let q = s.robot.arm_positions(data);
-        for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
-            action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
-        }
-        action
+        toward_rest_pose(s)
     }
 
     /// Go to where the object is (Pick) or goes (Place), reach from above, grasp or release.
@@ -155,18 +146,7 @@ impl Oracle {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
-        self.reach(s, error).unwrap_or(action)
-    }
-
-    /// An arm action that moves the end-effector along `error` (at most 5 cm per step), by damped
-    /// least squares on the Jacobian.
-    fn reach(&self, s: &EnvState, error: Vector3<f64>) -> Option<[f32; ACTION_DIM]> {
-        let dq = s.robot.inverse_kinematics_step(s.data(), error.cap_magnitude(0.05), LAMBDA).ok()?;
-        let mut action = [0.0f32; ACTION_DIM];
-        for j in 0..7 {
-            action[2 + j] = (dq[j] / ARM_SCALE).clamp(-1.0, 1.0) as f32;
-        }
-        Some(action)
+        reach(s, error).unwrap_or(action)
     }
 
     /// The radii of the ring the base should stand in, and its distance field.
@@ -203,28 +183,10 @@ impl Oracle {
 
     /// Follows the geodesic field toward the ring of cells at the standoff distance.
     fn drive(&mut self, s: &EnvState, base: crate::robot::BasePose, object: Vector3<f64>, action: &mut [f32; ACTION_DIM]) {
-        let grid = &s.grid;
         let field = &self.ring(s, object).0;
-        let Some(here) = grid.cell_at(base.x, base.y) else { return };
-        // Head for the lowest cell two cells away, a short look-ahead along the field.
-        let mut best = (field.at(here), here);
-        for dr in -2isize..=2 {
-            for dc in -2isize..=2 {
-                let (c, r) = (here.0 as isize + dc, here.1 as isize + dr);
-                if c < 0 || r < 0 || c as usize >= grid.cols || r as usize >= grid.rows {
-                    continue;
-                }
-                let cell = (c as usize, r as usize);
-                if grid.is_navigable(cell) && field.at(cell) < best.0 {
-                    best = (field.at(cell), cell);
-                }
-            }
-        }
-        let [tx, ty] = grid.center(best.1);
-        let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
-        action[1] = (heading * 2.0).clamp(-1.0, 1.0) as f32;
-        if heading.abs() < 0.6 {
-            action[0] = (heading.cos() * 2.0 - 1.0).clamp(0.0, 1.0) as f32;
+        if let Some((linear, angular)) = follow_field(&s.grid, field, base) {
+            action[0] = linear as f32;
+            action[1] = angular as f32;
         }
     }
 }

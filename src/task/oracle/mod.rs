@@ -1,0 +1,146 @@
+//! Scripted controllers with privileged state, speaking the policies' action interface. They
+//! prove that a subtask can be done and that its success check fires, and they are the first
+//! "method" the chaining runner evaluates. One per kind of subtask, sharing the motions here:
+//! following a geodesic field with the base, damped least-squares inverse kinematics on
+//! MuJoCo's Jacobian for the arm, and matching the rest pose joint by joint.
+
+mod articulated;
+mod navigate;
+mod pick_place;
+
+pub use articulated::ArticulatedOracle;
+pub use navigate::NavigateOracle;
+pub use pick_place::{OracleTask, PickPlaceOracle};
+
+use nalgebra::Vector3;
+
+use super::action::{ACTION_DIM, ARM_SCALE};
+use super::env::EnvConfig;
+use super::state::EnvState;
+use super::subtask::SubtaskConfig;
+use crate::robot::BasePose;
+use crate::robot::base::wrap_angle;
+use crate::scene::{DistanceField, NavGrid};
+
+/// Damping of the least-squares inverse kinematics.
+const LAMBDA: f64 = 0.05;
+/// Metres of position error worth one radian of pointing error.
+const POINTING_WEIGHT: f64 = 0.1;
+/// The most the gripper is asked to turn in one step (rad).
+const MAX_TURN_STEP: f64 = 0.1;
+/// The most the end-effector is asked to move in one step (m).
+const MAX_REACH_STEP: f64 = 0.05;
+
+/// The oracle of a skill config.
+#[derive(Debug, Clone)]
+pub enum Oracle {
+    PickPlace(PickPlaceOracle),
+    Articulated(ArticulatedOracle),
+    Navigate(NavigateOracle),
+}
+
+impl Oracle {
+    /// The oracle for `config`'s subtask; it moves the base when the config lets the base move.
+    pub fn for_config(config: &EnvConfig) -> Oracle {
+        let mobile = config.base_scale > 0.0;
+        match &config.subtask {
+            SubtaskConfig::Pick(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, mobile)),
+            SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, mobile)),
+            SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone())),
+            other => {
+                let (skill, overrides) = other.articulated().expect("the other subtasks are Open/Close");
+                Oracle::Articulated(ArticulatedOracle::new(skill, overrides, mobile))
+            }
+        }
+    }
+
+    /// The action for the current state, in the environment's action space (one value, the
+    /// discrete action, for navigation).
+    pub fn act(&mut self, s: &EnvState) -> Vec<f32> {
+        match self {
+            Oracle::PickPlace(o) => o.act(s).to_vec(),
+            Oracle::Articulated(o) => o.act(s).to_vec(),
+            Oracle::Navigate(o) => vec![o.act(s) as f32],
+        }
+    }
+}
+
+/// An arm action that moves the end-effector along `error` (world frame; at most 5 cm per
+/// step) by damped least squares on the Jacobian.
+fn reach(s: &EnvState, error: Vector3<f64>) -> Option<[f32; ACTION_DIM]> {
+    let dq = s.robot.inverse_kinematics_step(s.data(), error.cap_magnitude(MAX_REACH_STEP), LAMBDA).ok()?;
+    Some(arm_action(&dq))
+}
+
+/// The arm action that adds `dq` (rad) to the joint targets, scaled down as a whole (so that
+/// it keeps its direction) to what one step can add.
+fn arm_action(dq: &[f64; 7]) -> [f32; ACTION_DIM] {
+    let largest = dq.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+    let scale = if largest > ARM_SCALE { ARM_SCALE / largest } else { 1.0 };
+    let mut action = [0.0f32; ACTION_DIM];
+    for j in 0..7 {
+        action[2 + j] = (dq[j] * scale / ARM_SCALE) as f32;
+    }
+    action
+}
+
+/// Like [`reach`], also turning the gripper's forward axis toward `pointing` (a unit vector).
+fn reach_pointing(s: &EnvState, error: Vector3<f64>, pointing: Vector3<f64>) -> Option<[f32; ACTION_DIM]> {
+    let forward = s.robot.end_effector(s.data()).ok()?.rotation * Vector3::x();
+    // Turn at most MAX_TURN_STEP toward `pointing` per step.
+    let angle = forward.angle(&pointing);
+    let axis = nalgebra::Unit::try_new(forward.cross(&pointing), 1e-9);
+    let aim = match axis {
+        Some(axis) if angle > MAX_TURN_STEP => nalgebra::UnitQuaternion::from_axis_angle(&axis, MAX_TURN_STEP) * forward,
+        _ => pointing,
+    };
+    let dq = s.robot.inverse_kinematics_step_pointing(s.data(), error.cap_magnitude(MAX_REACH_STEP), aim, POINTING_WEIGHT, LAMBDA).ok()?;
+    Some(arm_action(&dq))
+}
+
+/// An arm action toward the rest pose, joint by joint.
+fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
+    let mut action = [0.0f32; ACTION_DIM];
+    let q = s.robot.arm_positions(s.data());
+    for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
+        action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
+    }
+    action
+}
+
+/// The normalized (linear, angular) command that follows `field` downhill from `base`: head
+/// for the lowest navigable cell within two cells, turning first when it lies far off the
+/// heading, backing up (at half speed) when it lies behind. `None` off the grid.
+fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose) -> Option<(f64, f64)> {
+    let here = grid.cell_at(base.x, base.y)?;
+    let mut best = (field.at(here), here);
+    for dr in -2isize..=2 {
+        for dc in -2isize..=2 {
+            let (c, r) = (here.0 as isize + dc, here.1 as isize + dr);
+            if c < 0 || r < 0 || c as usize >= grid.cols || r as usize >= grid.rows {
+                continue;
+            }
+            let cell = (c as usize, r as usize);
+            if grid.is_navigable(cell) && field.at(cell) < best.0 {
+                best = (field.at(cell), cell);
+            }
+        }
+    }
+    let [tx, ty] = grid.center(best.1);
+    let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
+    // A target well behind: back up to it rather than turn around.
+    if heading.abs() > REVERSE_BEYOND {
+        let behind = wrap_angle(heading + std::f64::consts::PI);
+        return Some((-0.5 * (behind.cos() * 2.0 - 1.0).clamp(0.0, 1.0), (behind * 2.0).clamp(-1.0, 1.0)));
+    }
+    let linear = if heading.abs() < 0.6 { (heading.cos() * 2.0 - 1.0).clamp(0.0, 1.0) } else { 0.0 };
+    Some((linear, (heading * 2.0).clamp(-1.0, 1.0)))
+}
+
+/// Beyond this angle off the heading (rad), a target is reached backwards.
+const REVERSE_BEYOND: f64 = 2.4;
+
+/// The normalized angular command that turns the base toward world heading `yaw`.
+fn turn_toward(base: BasePose, yaw: f64) -> f64 {
+    (wrap_angle(yaw - base.yaw) * 2.0).clamp(-1.0, 1.0)
+}

@@ -1,0 +1,49 @@
+//! The Navigate oracle: follow the goal's geodesic field (its region, or its one point) until
+//! the base stands inside it, turn to face the target, and stop, in the 20 discrete actions.
+
+use super::{follow_field, turn_toward};
+use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
+use crate::task::navigate::NavigateConfig;
+use crate::task::state::EnvState;
+
+#[derive(Debug, Clone)]
+pub struct NavigateOracle {
+    config: NavigateConfig,
+}
+
+impl NavigateOracle {
+    pub fn new(config: NavigateConfig) -> NavigateOracle {
+        NavigateOracle { config }
+    }
+
+    /// The discrete action for the current state.
+    pub fn act(&mut self, s: &EnvState) -> usize {
+        let (Some(field), Ok(base)) = (&s.goal_field, s.robot.base_pose(s.data())) else { return NAV_STOP };
+        // Drive until well inside the goal: a cell of the region, or half the point goal's radius.
+        let arrived = s.geodesic_to_goal() <= (self.config.success_distance / 2.0).min(0.05);
+        if !arrived {
+            return follow_field(&s.grid, field, base).map_or(NAV_STOP, |(linear, angular)| closest_action(linear, angular));
+        }
+        if s.angle_to_goal() > self.config.success_angle / 2.0 {
+            let facing = (s.goal.y - base.y).atan2(s.goal.x - base.x);
+            let angular = turn_toward(base, facing);
+            // Turn in place, at least at the slow rate.
+            return closest_action(0.0, if angular > 0.0 { angular.max(0.5) } else { angular.min(-0.5) });
+        }
+        NAV_STOP
+    }
+}
+
+/// The discrete action (other than stop) nearest the normalized command (linear, angular).
+fn closest_action(linear: f64, angular: f64) -> usize {
+    (0..NAV_ACTIONS)
+        .filter(|&i| i != NAV_STOP)
+        .min_by(|&a, &b| {
+            let cost = |i: usize| {
+                let (l, w) = (NAV_LINEAR[i / NAV_ANGULAR.len()], NAV_ANGULAR[i % NAV_ANGULAR.len()]);
+                (l - linear).powi(2) + (w - angular).powi(2)
+            };
+            cost(a).total_cmp(&cost(b))
+        })
+        .expect("there are actions besides stop")
+}
