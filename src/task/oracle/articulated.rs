@@ -15,10 +15,9 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::{follow_field, reach_pointing, toward_rest_pose, turn_toward};
+use super::{carried_by_base, reach, reach_pointing, toward_rest_pose, turn_toward};
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::DistanceField;
 use crate::task::action::ACTION_DIM;
 use crate::task::articulated::{Articulated, ArticulatedConfig, ArticulatedParams};
 use crate::task::state::EnvState;
@@ -42,11 +41,34 @@ const FRIDGE_OPEN_STANCE: [f64; 2] = [1.3, -0.6];
 const FRIDGE_CIRCLE: f64 = 1.3;
 /// The base's angles around the hinge (fridge frame, rad) that keep it in front of the fridge.
 const FRIDGE_CIRCLE_ANGLES: std::ops::RangeInclusive<f64> = -0.7..=0.9;
+/// Sweeping the door (mobile), the base keeps the hand this far ahead of it (m), closing
+/// this fraction of the difference per step.
+const DOOR_HAND_AHEAD: f64 = 0.7;
+const DOOR_HAND_GAIN: f64 = 0.2;
 /// The hand sweeps the door this much per step (rad).
 const FRIDGE_STEP: f64 = 0.04;
 /// Grasp once the hand is this close to its aim (m); the base is at its stance this close.
 const CLOSE_ENOUGH: f64 = 0.03;
 const AT_STANCE: f64 = 0.08;
+/// How far (rad) the base may face off the way it should at the start: a drawer is pulled along
+/// the base's heading; at the fridge, the arm reaches sideways.
+const DRAWER_FACING: f64 = 0.05;
+const FRIDGE_FACING: f64 = 0.6;
+/// The base's speeds at full command for the manipulation skills (1.5 m/s, 1.5 rad/s, 30 Hz).
+const DRIVE_PER_STEP: f64 = 0.05;
+const TURN_PER_STEP: f64 = 0.05;
+/// Give up driving to the stance after this many steps (something is in the way).
+const MAX_APPROACH_STEPS: usize = 80;
+/// The base may stand this close to the hinge (the door's 0.8 m and the base's radius, and some).
+const FRIDGE_CLEARANCE: f64 = 1.15;
+/// The grasp point must stay this far from the base centre, in the plane (m).
+const FRIDGE_REACH: std::ops::Range<f64> = 0.35..0.9;
+/// Approaching the fridge, any cell this close to the stance will do (m).
+const FRIDGE_AT_STANCE: f64 = 0.2;
+/// Before letting go of the door, move the hand this far from the hinge per step, so many steps
+/// (the handle may be 0.2 m away before it slips; the grasp holds it 0.1 m away).
+const FRIDGE_CLEAR_STEP: f64 = 0.02;
+const FRIDGE_CLEAR_STEPS: usize = 3;
 /// Draw the hand back this far after releasing, for at most so many steps.
 const RETRACT: f64 = 0.12;
 const MAX_RETRACT_STEPS: usize = 12;
@@ -60,29 +82,53 @@ enum Phase {
     Rest,
 }
 
+/// Where the base goes before the arm works, and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StancePlan {
+    target: [f64; 2],
+    backwards: bool,
+    /// The heading to face there (world, rad).
+    face: f64,
+}
+
 #[derive(Debug, Clone)]
 pub struct ArticulatedOracle {
     skill: Articulated,
     params: ArticulatedParams,
     mobile: bool,
+    /// Base velocity per unit of action (m/s, rad/s).
+    base_scale: f64,
     phase: Phase,
-    /// The stance cells' geodesic field (mobile), made at the first step.
-    stance: Option<DistanceField>,
+    /// Where to stand (mobile), planned at the first step; whether the base got there, and
+    /// the steps spent on the way.
+    plan: Option<StancePlan>,
+    arrived: bool,
+    approach_steps: usize,
+    /// The fridge: the stance cells are ones the whole sweep is in reach from.
+    sweep_in_reach: bool,
     /// Where to draw the hand back to after the release, and the steps spent on it.
     retract_to: Option<Vector3<f64>>,
     retract_steps: usize,
+    /// Steps spent drawing the hand off the door's edge before letting go.
+    clear_steps: usize,
 }
 
 impl ArticulatedOracle {
-    pub fn new(skill: Articulated, overrides: &ArticulatedConfig, mobile: bool) -> ArticulatedOracle {
+    pub fn new(skill: Articulated, overrides: &ArticulatedConfig, base_scale: f64) -> ArticulatedOracle {
+        let mobile = base_scale > 0.0;
         ArticulatedOracle {
             skill,
             params: ArticulatedParams::of(skill, overrides),
             mobile,
+            base_scale,
             phase: if mobile { Phase::Approach } else { Phase::Reach },
-            stance: None,
+            plan: None,
+            arrived: false,
+            approach_steps: 0,
+            sweep_in_reach: false,
             retract_to: None,
             retract_steps: 0,
+            clear_steps: 0,
         }
     }
 
@@ -97,51 +143,59 @@ impl ArticulatedOracle {
         let grip = self.grip_point(s);
         match self.phase {
             Phase::Approach => {
-                let (stand, face) = self.stance(s, joint);
-                let field = self.stance.get_or_insert_with(|| {
-                    // A drawer: anywhere in a box in front of the handle, so that a start
-                    // already there only turns. The fridge: near the stance point.
-                    let mut cells = if self.skill.is_fridge() {
-                        s.grid.cells_within(stand[0], stand[1], AT_STANCE)
-                    } else {
-                        let [lo, hi] = DRAWER_STANCE_BOX;
-                        s.grid.cells_in_box(&articulation.handle_frame, [joint + lo[0], lo[1]], [joint + hi[0], hi[1]])
-                    };
-                    if cells.is_empty() {
-                        cells = s.grid.cells_within(stand[0], stand[1], 0.3);
+                let plan = match self.plan {
+                    Some(plan) => plan,
+                    None => {
+                        let plan = self.plan_stance(s, base, joint);
+                        *self.plan.insert(plan)
                     }
-                    s.grid.distances_from(&cells)
-                });
-                // At a stance cell, or where no path leads to one (then work from here).
-                let distance = s.grid.cell_at(base.x, base.y).map_or(f64::INFINITY, |c| field.at(c));
-                let arrived = distance == 0.0 || distance.is_infinite();
+                };
                 let mut action = still;
-                if !arrived {
-                    if let Some((linear, angular)) = follow_field(&s.grid, field, base) {
-                        action[0] = linear as f32;
-                        action[1] = angular as f32;
+                let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
+                if !self.arrived && dx.hypot(dy) > AT_STANCE / 2.0 && self.approach_steps < MAX_APPROACH_STEPS {
+                    self.approach_steps += 1;
+                    // Straight there, forward or backing up as planned.
+                    let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
+                    let turn = wrap_angle(travel - base.yaw);
+                    action[1] = (turn * 2.0).clamp(-1.0, 1.0) as f32;
+                    if turn.abs() < 0.2 {
+                        let speed = (dx.hypot(dy) * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 };
+                        action[0] = speed as f32;
                     }
                     return action;
                 }
-                if wrap_angle(face - base.yaw).abs() > 0.05 {
-                    action[1] = turn_toward(base, face) as f32;
-                    return action;
-                }
+                self.arrived = true;
                 self.phase = Phase::Reach;
                 self.act(s)
             }
             Phase::Reach => {
-                let error = grip - s.ee_position();
-                if error.norm() < CLOSE_ENOUGH {
+                // Turn to face the work (mobile) while the arm reaches, aiming from where the
+                // turn carries the hand. A drawer is pulled along the base's heading, so it
+                // waits for the base to face it.
+                let face = self.plan.map_or(base.yaw, |p| p.face);
+                let tolerance = if self.skill.is_fridge() { FRIDGE_FACING } else { DRAWER_FACING };
+                let turn = if self.mobile && wrap_angle(face - base.yaw).abs() > tolerance / 2.0 { turn_toward(base, face) as f32 } else { 0.0 };
+                let error = grip - carried_by_base(s, self.base_scale, [0.0, turn]);
+                let facing = !self.mobile || wrap_angle(face - base.yaw).abs() <= tolerance;
+                if (grip - s.ee_position()).norm() < CLOSE_ENOUGH && facing {
                     let mut action = still;
                     action[9] = 1.0;
                     self.phase = Phase::Move;
                     return action;
                 }
-                reach_pointing(s, error, self.pointing(s, base)).unwrap_or(still)
+                // Past the door's edge, the gripper's pitch does not matter; at a drawer it does.
+                let mut action = if self.skill.is_fridge() { reach(s, error) } else { reach_pointing(s, error, self.pointing(s, base)) }.unwrap_or(still);
+                action[1] = turn;
+                action
             }
             Phase::Move => {
                 if self.params.done(joint) && (joint - self.params.goal).abs() <= self.params.tolerance * 0.6 {
+                    // Draw the hand away from the door's edge first (moving away from the hinge
+                    // does not turn the door), so that the gripper lets go clear of it.
+                    if self.skill.is_fridge() && self.clear_steps < FRIDGE_CLEAR_STEPS {
+                        self.clear_steps += 1;
+                        return reach(s, self.retreat_direction(s) * FRIDGE_CLEAR_STEP).unwrap_or(still);
+                    }
                     let mut action = still;
                     action[9] = -1.0;
                     self.phase = Phase::Retract;
@@ -220,6 +274,111 @@ impl ArticulatedOracle {
         (([stand.x, stand.y]), (grip.y - stand.y).atan2(grip.x - stand.x))
     }
 
+    /// Where to stand and how to get there: of the cells the skill can be done from, the one
+    /// reached soonest in a straight line (forward, or backing up at half speed) and a turn to
+    /// face the work, at the manipulation skills' speeds.
+    fn plan_stance(&mut self, s: &EnvState, base: BasePose, joint: f64) -> StancePlan {
+        let Some(index) = s.work_handle else { return StancePlan { target: [base.x, base.y], backwards: false, face: base.yaw } };
+        let articulation = &s.apartment.articulations[index];
+        let (stand, face) = self.stance(s, joint);
+        let mut cells = if self.skill.is_fridge() {
+            let sweep = self.sweep_stances(s, joint);
+            self.sweep_in_reach = !sweep.is_empty();
+            if sweep.is_empty() { s.grid.cells_within(stand[0], stand[1], FRIDGE_AT_STANCE) } else { sweep }
+        } else {
+            let [lo, hi] = DRAWER_STANCE_BOX;
+            s.grid.cells_in_box(&articulation.handle_frame, [joint + lo[0], lo[1]], [joint + hi[0], hi[1]])
+        };
+        if cells.is_empty() {
+            cells = s.grid.cells_within(stand[0], stand[1], 0.3);
+        }
+        let facing_at = |x: f64, y: f64| {
+            if !self.skill.is_fridge() {
+                return face;
+            }
+            let aim = if self.sweep_in_reach { self.sweep_middle(s, joint) } else { self.grip_point(s) };
+            (aim.y - y).atan2(aim.x - x)
+        };
+        let tolerance = if self.skill.is_fridge() { FRIDGE_FACING } else { DRAWER_FACING };
+        let turning = |from: f64, to: f64| (wrap_angle(to - from).abs() - tolerance).max(0.0) / TURN_PER_STEP;
+        let here = s.grid.cell_at(base.x, base.y);
+        let mut best = StancePlan { target: stand, backwards: false, face };
+        let mut best_cost = f64::INFINITY;
+        for cell in cells {
+            let [x, y] = s.grid.center(cell);
+            let face = facing_at(x, y);
+            if Some(cell) == here {
+                let cost = turning(base.yaw, face);
+                if cost < best_cost {
+                    (best, best_cost) = (StancePlan { target: [base.x, base.y], backwards: false, face }, cost);
+                }
+                continue;
+            }
+            let (dx, dy) = (x - base.x, y - base.y);
+            let distance = dx.hypot(dy);
+            let clear = (1..=(distance / 0.05).ceil() as usize).all(|i| {
+                let t = i as f64 * 0.05 / distance.max(1e-9);
+                crate::robot::Footprint::is_free(&s.grid, base.x + dx * t.min(1.0), base.y + dy * t.min(1.0))
+            });
+            if !clear {
+                continue;
+            }
+            let travel = dy.atan2(dx);
+            for backwards in [false, true] {
+                let heading = if backwards { travel + std::f64::consts::PI } else { travel };
+                let speed = if backwards { 0.5 * DRIVE_PER_STEP } else { DRIVE_PER_STEP };
+                let cost = wrap_angle(heading - base.yaw).abs() / TURN_PER_STEP + distance / speed + turning(heading, face);
+                if cost < best_cost {
+                    (best, best_cost) = (StancePlan { target: [x, y], backwards, face }, cost);
+                }
+            }
+        }
+        best
+    }
+
+    /// The grasp point halfway through the sweep (world frame).
+    fn sweep_middle(&self, s: &EnvState, joint: f64) -> Vector3<f64> {
+        let Some(index) = s.work_handle else { return Vector3::zeros() };
+        let frame = s.apartment.articulations[index].furniture_frame;
+        let hinge = self.hinge_local(s);
+        let arc = self.sweep(joint);
+        let [x, y] = self.grip_at(hinge, arc[arc.len() / 2]);
+        (frame * Point3::new(x, y, 0.0)).coords
+    }
+
+    /// The door angles the hand sweeps through, from `joint` to where it lets go.
+    fn sweep(&self, joint: f64) -> Vec<f64> {
+        let end = if self.skill.opens() { self.params.goal - 0.4 * self.params.tolerance } else { self.params.goal + 0.4 * self.params.tolerance };
+        let n = ((end - joint).abs() / 0.1).ceil().max(1.0) as usize;
+        (0..=n).map(|i| joint + (end - joint) * i as f64 / n as f64).collect()
+    }
+
+    /// The grasp point's position in the plane (fridge frame) at door angle `q`.
+    fn grip_at(&self, hinge: Point3<f64>, q: f64) -> [f64; 2] {
+        let (r, phase) = (FRIDGE_GRIP[0].hypot(FRIDGE_GRIP[1]), FRIDGE_GRIP[1].atan2(FRIDGE_GRIP[0]));
+        [hinge.x + r * (q + phase).cos(), hinge.y + r * (q + phase).sin()]
+    }
+
+    /// The cells from which the arm can sweep the door from `joint` to the goal without the
+    /// base moving: every grasp point along the way within reach, the base clear of the door.
+    fn sweep_stances(&self, s: &EnvState, joint: f64) -> Vec<crate::scene::Cell> {
+        let Some(index) = s.work_handle else { return Vec::new() };
+        let frame = s.apartment.articulations[index].furniture_frame;
+        let hinge = self.hinge_local(s);
+        let arc: Vec<[f64; 2]> = self.sweep(joint).into_iter().map(|q| self.grip_at(hinge, q)).collect();
+        let world_hinge = frame * hinge;
+        s.grid
+            .cells_within(world_hinge.x, world_hinge.y, FRIDGE_CIRCLE + FRIDGE_REACH.end)
+            .into_iter()
+            .filter(|&c| {
+                let [x, y] = s.grid.center(c);
+                let b = frame.inverse_transform_point(&Point3::new(x, y, frame.translation.z));
+                let clear = (b.x - hinge.x).hypot(b.y - hinge.y) >= FRIDGE_CLEARANCE;
+                clear && arc.iter().all(|e| FRIDGE_REACH.contains(&(e[0] - b.x).hypot(e[1] - b.y)))
+            })
+            .collect()
+    }
+
     /// The door's hinge in the fridge's frame.
     fn hinge_local(&self, s: &EnvState) -> Point3<f64> {
         let Some(index) = s.work_handle else { return Point3::origin() };
@@ -257,23 +416,21 @@ impl ArticulatedOracle {
         let next = angle + direction * FRIDGE_STEP;
         let radius = (FRIDGE_GRIP[0].powi(2) + FRIDGE_GRIP[1].powi(2)).sqrt();
         let target = Vector3::new(hinge.x + radius * next.cos(), hinge.y + radius * next.sin(), hinge.z + FRIDGE_GRIP[2]);
-        let mut action = reach_pointing(s, target - ee, self.pointing(s, base)).unwrap_or([0.0; ACTION_DIM]);
-        if self.mobile && !self.skill.opens() {
-            let (stand, face) = self.stance(s, 0.0);
-            let (dx, dy) = (stand[0] - base.x, stand[1] - base.y);
-            let distance = dx.hypot(dy);
-            if distance > AT_STANCE {
-                // Drive forward or backward, whichever needs less turning.
-                let heading = wrap_angle(dy.atan2(dx) - base.yaw);
-                let (sign, turn) = if heading.abs() <= std::f64::consts::FRAC_PI_2 { (1.0, heading) } else { (-1.0, wrap_angle(heading + std::f64::consts::PI)) };
-                action[1] = (turn * 2.0).clamp(-1.0, 1.0) as f32;
-                if turn.abs() < 0.5 {
-                    action[0] = (sign * (distance * 4.0).min(0.5)) as f32;
-                }
-            } else {
-                action[1] = turn_toward(base, face) as f32;
-            }
+        if !self.mobile {
+            return reach(s, target - ee).unwrap_or([0.0; ACTION_DIM]);
         }
+        // The base carries the hand's motion along the base's heading, keeping the hand a
+        // comfortable distance ahead, and turns to face where the hand goes; the arm does the
+        // rest, aiming from where the base carries it.
+        let heading = Vector3::new(base.yaw.cos(), base.yaw.sin(), 0.0);
+        let ahead = (ee - Vector3::new(base.x, base.y, ee.z)).dot(&heading);
+        let forward = (target - ee).dot(&heading) + DOOR_HAND_GAIN * (ahead - DOOR_HAND_AHEAD);
+        let linear = (forward / DRIVE_PER_STEP).clamp(-1.0, 1.0) as f32;
+        let facing = (target.y - base.y).atan2(target.x - base.x);
+        let turn = (0.5 * turn_toward(base, facing)) as f32;
+        let mut action = reach(s, target - carried_by_base(s, self.base_scale, [linear, turn])).unwrap_or([0.0; ACTION_DIM]);
+        action[0] = linear;
+        action[1] = turn;
         action
     }
 

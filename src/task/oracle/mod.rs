@@ -49,7 +49,7 @@ impl Oracle {
             SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone())),
             other => {
                 let (skill, overrides) = other.articulated().expect("the other subtasks are Open/Close");
-                Oracle::Articulated(ArticulatedOracle::new(skill, overrides, mobile))
+                Oracle::Articulated(ArticulatedOracle::new(skill, overrides, config.base_scale))
             }
         }
     }
@@ -98,6 +98,17 @@ fn reach_pointing(s: &EnvState, error: Vector3<f64>, pointing: Vector3<f64>) -> 
     Some(arm_action(&dq))
 }
 
+/// Where the end-effector will be once the base has moved by the normalized command
+/// `base_command` (× `base_scale`) for one control step, the arm still: the base's motion
+/// carries it. Aiming the arm at a target from there moves base and arm together.
+fn carried_by_base(s: &EnvState, base_scale: f64, base_command: [f32; 2]) -> Vector3<f64> {
+    let ee = s.ee_position();
+    let Ok(now) = s.robot.base_pose(s.data()) else { return ee };
+    let (linear, angular) = (f64::from(base_command[0]) * base_scale, f64::from(base_command[1]) * base_scale);
+    let next = crate::robot::move_base(now, linear, angular, crate::task::state::CONTROL_DT, &s.grid).pose;
+    (next.to_isometry() * now.to_isometry().inverse() * nalgebra::Point3::from(ee)).coords
+}
+
 /// An arm action toward the rest pose, joint by joint.
 fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
     let mut action = [0.0f32; ACTION_DIM];
@@ -110,8 +121,9 @@ fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
 
 /// The normalized (linear, angular) command that follows `field` downhill from `base`: head
 /// for the lowest navigable cell within two cells, turning first when it lies far off the
-/// heading, backing up (at half speed) when it lies behind. `None` off the grid.
-fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose) -> Option<(f64, f64)> {
+/// heading, backing up (at half speed) when it lies more than `reverse_beyond` (rad) off the
+/// heading. `None` off the grid.
+fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose, reverse_beyond: f64) -> Option<(f64, f64)> {
     let here = grid.cell_at(base.x, base.y)?;
     let mut best = (field.at(here), here);
     for dr in -2isize..=2 {
@@ -129,7 +141,7 @@ fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose) -> Option
     let [tx, ty] = grid.center(best.1);
     let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
     // A target well behind: back up to it rather than turn around.
-    if heading.abs() > REVERSE_BEYOND {
+    if heading.abs() > reverse_beyond {
         let behind = wrap_angle(heading + std::f64::consts::PI);
         return Some((-0.5 * (behind.cos() * 2.0 - 1.0).clamp(0.0, 1.0), (behind * 2.0).clamp(-1.0, 1.0)));
     }
@@ -137,7 +149,7 @@ fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose) -> Option
     Some((linear, (heading * 2.0).clamp(-1.0, 1.0)))
 }
 
-/// Beyond this angle off the heading (rad), a target is reached backwards.
+/// Beyond this angle off the heading (rad), a target is best reached backwards.
 const REVERSE_BEYOND: f64 = 2.4;
 
 /// The normalized angular command that turns the base toward world heading `yaw`.

@@ -1,7 +1,7 @@
 //! The Navigate oracle: follow the goal's geodesic field (its region, or its one point) until
 //! the base stands inside it, turn to face the target, and stop, in the 20 discrete actions.
 
-use super::{follow_field, turn_toward};
+use super::{REVERSE_BEYOND, follow_field, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
 use crate::task::navigate::NavigateConfig;
 use crate::task::state::EnvState;
@@ -22,7 +22,7 @@ impl NavigateOracle {
         // Drive until well inside the goal: a cell of the region, or half the point goal's radius.
         let arrived = s.geodesic_to_goal() <= (self.config.success_distance / 2.0).min(0.05);
         if !arrived {
-            return follow_field(&s.grid, field, base).map_or(NAV_STOP, |(linear, angular)| closest_action(linear, angular));
+            return follow_field(&s.grid, field, base, REVERSE_BEYOND).map_or(NAV_STOP, |(linear, angular)| closest_action(linear, angular));
         }
         if s.angle_to_goal() > self.config.success_angle / 2.0 {
             let facing = (s.goal.y - base.y).atan2(s.goal.x - base.x);

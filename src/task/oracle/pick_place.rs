@@ -8,7 +8,7 @@
 
 use nalgebra::Vector3;
 
-use super::{follow_field, reach, toward_rest_pose};
+use super::{REVERSE_BEYOND, follow_field, reach, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -184,7 +184,7 @@ impl PickPlaceOracle {
     /// Follows the geodesic field toward the ring of cells at the standoff distance.
     fn drive(&mut self, s: &EnvState, base: crate::robot::BasePose, object: Vector3<f64>, action: &mut [f32; ACTION_DIM]) {
         let field = &self.ring(s, object).0;
-        if let Some((linear, angular)) = follow_field(&s.grid, field, base) {
+        if let Some((linear, angular)) = follow_field(&s.grid, field, base, REVERSE_BEYOND) {
             action[0] = linear as f32;
             action[1] = angular as f32;
         }
