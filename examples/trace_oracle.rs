@@ -14,6 +14,14 @@ fn main() {
         let s = env.state().unwrap();
         let b = s.robot.base_pose(s.data()).unwrap();
         println!("{:3} a=[{:+.2} {:+.2} g{:+.0}] q={:.3} eeh={:.3} eer={:.3} held={:?} base=({:.2},{:.2},{:.2}) f={:.0} r={:+.3} {:?}", s.steps, a[0], a.get(1).copied().unwrap_or(0.0), a.get(9).copied().unwrap_or(0.0), s.work_joint().unwrap_or(-1.0), s.ee_to_handle(), s.ee_to_rest(), s.grasp.held(), b.x, b.y, b.yaw, s.force, r.reward, r.info.failure);
+        if let Some(h) = s.handle() {
+            if s.steps % 10 == 1 {
+                let door = s.data().body_pose(h.body).unwrap();
+                let bl = door.inverse_transform_point(&nalgebra::Point3::new(b.x, b.y, door.translation.z));
+                let el = door.inverse_transform_point(&nalgebra::Point3::from(s.ee_position()));
+                println!("      door frame: base ({:.2},{:.2}) ee ({:.2},{:.2},{:.2})", bl.x, bl.y, el.x, el.y, el.z);
+            }
+        }
         for c in s.data().contacts() {
             if c.force.norm() > 500.0 {
                 let m = &s.scene.model;

@@ -6,12 +6,13 @@
 //! (driving) the base, or with the arm alone when the base may not move, release at the goal,
 //! draw the hand back out and return to the rest pose.
 //!
-//! Fridge: the hand grasps the handle from just past the door's free edge (4 cm beyond it, the
-//! handle within the grasp's reach), so that it never has to go through the door, then sweeps
-//! the door around the hinge 0.04 rad per step. Opening works from one stance, 1.3 m in front of
-//! the fridge and to the handle's side; closing a door that stands open up to 135° sweeps too
-//! wide an arc for one stance, so the base follows the hand around the hinge on a 1.3 m circle,
-//! between the angles where it stays in front of the fridge.
+//! Fridge: stand where the arm can sweep the door's whole way (planned for the shortest drive
+//! and turn there), bring the hand past the door's free edge (coming at it from farther out, so
+//! that it never reaches through the door) and take the handle, then sweep the door around the
+//! hinge 0.04 rad per step, the base carrying the hand's motion along its heading and turning to
+//! face it while the arm aims from where the base takes it; draw the hand off the edge, let go,
+//! and return to rest. A door open too wide for any one stance is started from a stance on a
+//! circle around the hinge, the base following the hand from there.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -33,14 +34,18 @@ const DRAWER_STEP: f64 = 0.02;
 /// Mobile: the base carries a held drawer at this normalized speed (0.02 m per step at the
 /// manipulation skills' 1.5 m/s).
 const DRAWER_BASE_SPEED: f64 = 0.4;
-/// The fridge's grasp point in the door's frame (hinge at the origin, the door along −y,
-/// its outer face at +x): just past the free edge, at the handle's height.
+/// The fridge's grasp point in the door's frame (hinge at the origin, the door along −y, its
+/// outer face at +x): just past the free edge at the handle's height, within the grasp's reach
+/// of the handle, so that the hand never reaches through the door.
 const FRIDGE_GRIP: [f64; 3] = [0.06, -0.84, 1.0];
-/// Opening stance in the fridge's frame (m), and the circle the base follows when closing.
+/// Fallback stance in the fridge's frame (m) for opening.
 const FRIDGE_OPEN_STANCE: [f64; 2] = [1.3, -0.6];
-const FRIDGE_CIRCLE: f64 = 1.3;
-/// The base's angles around the hinge (fridge frame, rad) that keep it in front of the fridge.
-const FRIDGE_CIRCLE_ANGLES: std::ops::RangeInclusive<f64> = -0.7..=0.9;
+/// Closing a door open too wide for one stance, the base starts on a circle this far from the
+/// hinge (m), this much (rad) behind the hand's angle around it in the closing direction, within
+/// these angles (fridge frame, rad) that keep it in front of the fridge and in the allowed region.
+const FRIDGE_CLOSE_CIRCLE: f64 = 1.6;
+const FRIDGE_CLOSE_LAG: f64 = 0.15;
+const FRIDGE_CLOSE_ANGLES: (f64, f64) = (-1.17, 0.8);
 /// Sweeping the door (mobile), the base keeps the hand this far ahead of it (m), closing
 /// this fraction of the difference per step.
 const DOOR_HAND_AHEAD: f64 = 0.7;
@@ -54,9 +59,13 @@ const AT_STANCE: f64 = 0.08;
 /// the base's heading; at the fridge, the arm reaches sideways.
 const DRAWER_FACING: f64 = 0.05;
 const FRIDGE_FACING: f64 = 0.6;
+/// The fridge door's width (m, `scene/furniture.rs`).
+const DOOR_WIDTH: f64 = 0.8;
 /// The base's speeds at full command for the manipulation skills (1.5 m/s, 1.5 rad/s, 30 Hz).
 const DRIVE_PER_STEP: f64 = 0.05;
 const TURN_PER_STEP: f64 = 0.05;
+/// Within this distance of the stance (m), the arm starts for the fridge's approach point.
+const EARLY_REACH: f64 = 1.0;
 /// Give up driving to the stance after this many steps (something is in the way).
 const MAX_APPROACH_STEPS: usize = 80;
 /// The base may stand this close to the hinge (the door's 0.8 m and the base's radius, and some).
@@ -65,6 +74,10 @@ const FRIDGE_CLEARANCE: f64 = 1.15;
 const FRIDGE_REACH: std::ops::Range<f64> = 0.35..0.9;
 /// Approaching the fridge, any cell this close to the stance will do (m).
 const FRIDGE_AT_STANCE: f64 = 0.2;
+/// The hand takes the fridge's handle from this close (m).
+const FRIDGE_GRASP_FROM: f64 = 0.12;
+/// The hand comes at the door's grasp point from this much farther out (m).
+const FRIDGE_APPROACH_OUT: f64 = 0.12;
 /// Before letting go of the door, move the hand this far from the hinge per step, so many steps
 /// (the handle may be 0.2 m away before it slips; the grasp holds it 0.1 m away).
 const FRIDGE_CLEAR_STEP: f64 = 0.02;
@@ -111,6 +124,8 @@ pub struct ArticulatedOracle {
     retract_steps: usize,
     /// Steps spent drawing the hand off the door's edge before letting go.
     clear_steps: usize,
+    /// The hand has been at the approach point beyond the door's edge.
+    at_approach_point: bool,
 }
 
 impl ArticulatedOracle {
@@ -129,6 +144,7 @@ impl ArticulatedOracle {
             retract_to: None,
             retract_steps: 0,
             clear_steps: 0,
+            at_approach_point: false,
         }
     }
 
@@ -162,6 +178,13 @@ impl ArticulatedOracle {
                         let speed = (dx.hypot(dy) * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 };
                         action[0] = speed as f32;
                     }
+                    // At the fridge, the arm heads for the approach point on the way, aiming
+                    // from where the base takes it.
+                    if let Some(point) = self.approach_point(s).filter(|_| dx.hypot(dy) < EARLY_REACH) {
+                        let carried = carried_by_base(s, self.base_scale, [action[0], action[1]]);
+                        let arm = reach(s, point - carried).unwrap_or(still);
+                        action[2..9].copy_from_slice(&arm[2..9]);
+                    }
                     return action;
                 }
                 self.arrived = true;
@@ -175,16 +198,31 @@ impl ArticulatedOracle {
                 let face = self.plan.map_or(base.yaw, |p| p.face);
                 let tolerance = if self.skill.is_fridge() { FRIDGE_FACING } else { DRAWER_FACING };
                 let turn = if self.mobile && wrap_angle(face - base.yaw).abs() > tolerance / 2.0 { turn_toward(base, face) as f32 } else { 0.0 };
-                let error = grip - carried_by_base(s, self.base_scale, [0.0, turn]);
+                // At the fridge, come at the grasp point from beyond the door's edge.
+                let aim = match self.approach_point(s) {
+                    Some(point) if !self.at_approach_point => {
+                        if (point - s.ee_position()).norm() < 2.0 * CLOSE_ENOUGH {
+                            self.at_approach_point = true;
+                        }
+                        point
+                    }
+                    _ => grip,
+                };
+                let error = aim - carried_by_base(s, self.base_scale, [0.0, turn]);
                 let facing = !self.mobile || wrap_angle(face - base.yaw).abs() <= tolerance;
-                if (grip - s.ee_position()).norm() < CLOSE_ENOUGH && facing {
+                // The grasp reaches the handle from 0.15 m; past the door's edge, take it from
+                // 0.12 m (the handle slips at 0.2 m) rather than crawl to the grasp point.
+                let in_reach = (grip - s.ee_position()).norm() < CLOSE_ENOUGH
+                    || (self.skill.is_fridge() && self.at_approach_point && s.ee_to_handle() <= FRIDGE_GRASP_FROM);
+                if in_reach && facing {
                     let mut action = still;
                     action[9] = 1.0;
                     self.phase = Phase::Move;
                     return action;
                 }
-                // Past the door's edge, the gripper's pitch does not matter; at a drawer it does.
-                let mut action = if self.skill.is_fridge() { reach(s, error) } else { reach_pointing(s, error, self.pointing(s, base)) }.unwrap_or(still);
+                // Past the door's edge, the gripper's pitch does not matter (and holding it costs
+                // the sweep its speed); at a drawer it does.
+                let mut action = if self.skill.is_fridge() { reach(s, error) } else { reach_pointing(s, error, self.pointing(s)) }.unwrap_or(still);
                 action[1] = turn;
                 action
             }
@@ -216,7 +254,9 @@ impl ArticulatedOracle {
                     self.phase = Phase::Rest;
                     return toward_rest_pose(s);
                 }
-                let mut action = reach_pointing(s, error, self.pointing(s, base)).unwrap_or(still);
+                // Past the door's edge, the gripper's pitch does not matter (and holding it costs
+                // the sweep its speed); at a drawer it does.
+                let mut action = if self.skill.is_fridge() { reach(s, error) } else { reach_pointing(s, error, self.pointing(s)) }.unwrap_or(still);
                 if self.mobile && !self.skill.is_fridge() {
                     // Step back from the drawer too, so that the arm folds to rest clear of it.
                     action[0] = -DRAWER_BASE_SPEED as f32;
@@ -239,15 +279,18 @@ impl ArticulatedOracle {
         handle + out * DRAWER_GRIP_OUT
     }
 
-    /// Which way the gripper should point: level, into a drawer's front; level, from the base
-    /// toward the grasp point at the fridge.
-    fn pointing(&self, s: &EnvState, base: BasePose) -> Vector3<f64> {
+    /// Where the hand goes before the grasp point at the fridge: farther from the hinge, clear
+    /// of the door's edge.
+    fn approach_point(&self, s: &EnvState) -> Option<Vector3<f64>> {
         if !self.skill.is_fridge() {
-            let out = s.work_handle.map_or(Vector3::x(), |i| s.apartment.articulations[i].handle_frame.rotation * Vector3::x());
-            return -out;
+            return None;
         }
-        let grip = self.grip_point(s);
-        Vector3::new(grip.x - base.x, grip.y - base.y, 0.0).try_normalize(1e-9).unwrap_or_else(Vector3::x)
+        Some(self.grip_point(s) + self.retreat_direction(s) * FRIDGE_APPROACH_OUT)
+    }
+
+    /// Which way the gripper should point at a drawer: level, into its front.
+    fn pointing(&self, s: &EnvState) -> Vector3<f64> {
+        -s.work_handle.map_or(Vector3::x(), |i| s.apartment.articulations[i].handle_frame.rotation * Vector3::x())
     }
 
     /// Where the base should stand (world x, y) and which way it should face.
@@ -260,18 +303,19 @@ impl ArticulatedOracle {
             let (_, _, yaw) = frame.rotation.euler_angles();
             return ([stand.x, stand.y], wrap_angle(yaw + std::f64::consts::PI));
         }
-        let frame = articulation.furniture_frame;
         let grip = self.grip_point(s);
-        let local = if self.skill.opens() {
-            Point3::new(FRIDGE_OPEN_STANCE[0], FRIDGE_OPEN_STANCE[1], 0.0)
+        let frame = articulation.furniture_frame;
+        let stand = if self.skill.opens() {
+            frame * Point3::new(FRIDGE_OPEN_STANCE[0], FRIDGE_OPEN_STANCE[1], 0.0)
         } else {
-            let hinge = self.hinge_local(s);
-            let g = frame.inverse_transform_point(&grip.into());
-            let angle = (g.y - hinge.y).atan2(g.x - hinge.x).clamp(*FRIDGE_CIRCLE_ANGLES.start(), *FRIDGE_CIRCLE_ANGLES.end());
-            Point3::new(hinge.x + FRIDGE_CIRCLE * angle.cos(), hinge.y + FRIDGE_CIRCLE * angle.sin(), 0.0)
+            // On a circle around the hinge, a little behind the hand in the closing direction,
+            // within the angles that keep the base in front of the fridge.
+            let hinge = frame * self.hinge_local(s);
+            let local = frame.inverse_transform_vector(&(grip - hinge.coords));
+            let angle = (local.y.atan2(local.x) + FRIDGE_CLOSE_LAG).clamp(FRIDGE_CLOSE_ANGLES.0, FRIDGE_CLOSE_ANGLES.1);
+            hinge + frame.rotation * Vector3::new(FRIDGE_CLOSE_CIRCLE * angle.cos(), FRIDGE_CLOSE_CIRCLE * angle.sin(), 0.0)
         };
-        let stand = frame * local;
-        (([stand.x, stand.y]), (grip.y - stand.y).atan2(grip.x - stand.x))
+        ([stand.x, stand.y], (grip.y - stand.y).atan2(grip.x - stand.x))
     }
 
     /// Where to stand and how to get there: of the cells the skill can be done from, the one
@@ -317,8 +361,9 @@ impl ArticulatedOracle {
             let (dx, dy) = (x - base.x, y - base.y);
             let distance = dx.hypot(dy);
             let clear = (1..=(distance / 0.05).ceil() as usize).all(|i| {
-                let t = i as f64 * 0.05 / distance.max(1e-9);
-                crate::robot::Footprint::is_free(&s.grid, base.x + dx * t.min(1.0), base.y + dy * t.min(1.0))
+                let t = (i as f64 * 0.05 / distance.max(1e-9)).min(1.0);
+                let (px, py) = (base.x + dx * t, base.y + dy * t);
+                crate::robot::Footprint::is_free(&s.grid, px, py) && self.clear_of_door(s, px, py)
             });
             if !clear {
                 continue;
@@ -334,6 +379,16 @@ impl ArticulatedOracle {
             }
         }
         best
+    }
+
+    /// Whether a base at (x, y) keeps clear of the fridge door as it stands now (the grid is
+    /// made with the doors closed).
+    fn clear_of_door(&self, s: &EnvState, x: f64, y: f64) -> bool {
+        let Some(door) = s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok()) else { return true };
+        // The door runs from the hinge along its frame's −y, 0.8 m (see furniture.rs).
+        let local = door.inverse_transform_point(&Point3::new(x, y, door.translation.z));
+        let along = local.y.clamp(-DOOR_WIDTH, 0.0);
+        (local.x - 0.02).hypot(local.y - along) >= crate::scene::navgrid::ROBOT_RADIUS + 0.05
     }
 
     /// The grasp point halfway through the sweep (world frame).
@@ -368,7 +423,7 @@ impl ArticulatedOracle {
         let arc: Vec<[f64; 2]> = self.sweep(joint).into_iter().map(|q| self.grip_at(hinge, q)).collect();
         let world_hinge = frame * hinge;
         s.grid
-            .cells_within(world_hinge.x, world_hinge.y, FRIDGE_CIRCLE + FRIDGE_REACH.end)
+            .cells_within(world_hinge.x, world_hinge.y, FRIDGE_CLEARANCE + FRIDGE_REACH.end)
             .into_iter()
             .filter(|&c| {
                 let [x, y] = s.grid.center(c);
@@ -405,8 +460,7 @@ impl ArticulatedOracle {
         reach_pointing(s, along + off_line, -out).unwrap_or([0.0; ACTION_DIM])
     }
 
-    /// Sweep the held door around its hinge; when closing (mobile), the base follows the hand
-    /// around the hinge.
+    /// Sweep the held door around its hinge (mobile: the base helping).
     fn move_door(&self, s: &EnvState, base: BasePose, frame: Isometry3<f64>) -> [f32; ACTION_DIM] {
         let hinge = frame * self.hinge_local(s);
         let ee = s.ee_position();
@@ -414,7 +468,7 @@ impl ArticulatedOracle {
         let angle = radial.y.atan2(radial.x);
         let direction = if self.skill.opens() { 1.0 } else { -1.0 };
         let next = angle + direction * FRIDGE_STEP;
-        let radius = (FRIDGE_GRIP[0].powi(2) + FRIDGE_GRIP[1].powi(2)).sqrt();
+        let radius = FRIDGE_GRIP[0].hypot(FRIDGE_GRIP[1]);
         let target = Vector3::new(hinge.x + radius * next.cos(), hinge.y + radius * next.sin(), hinge.z + FRIDGE_GRIP[2]);
         if !self.mobile {
             return reach(s, target - ee).unwrap_or([0.0; ACTION_DIM]);
