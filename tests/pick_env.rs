@@ -47,7 +47,7 @@ fn the_config_files_load_and_describe_their_spaces() {
     let bad = std::env::temp_dir().join(format!("m3-unknown-skill-{}.toml", std::process::id()));
     std::fs::write(&bad, std::fs::read_to_string("configs/skills/pick_mobile.toml").unwrap().replace("kind = \"pick\"", "kind = \"juggle\"")).unwrap();
     let text = EnvConfig::from_file(&bad).unwrap_err().to_string();
-    assert!(text.starts_with(&format!("env config {}: unknown variant `juggle`, expected `pick` or `place`", bad.display())), "{text}");
+    assert!(text.starts_with(&format!("env config {}: unknown variant `juggle`, expected one of `pick`, `place`, `open_drawer`", bad.display())), "{text}");
     assert!(!text.contains('\n'), "{text}");
     std::fs::remove_file(&bad).unwrap();
 }

@@ -232,8 +232,17 @@ impl RearrangeEnv {
     }
 
     /// The simulation itself, for privileged controllers (the oracles) and hand-built tests.
+    /// After changing it by hand, call [`RearrangeEnv::remeasure`].
     pub fn state_mut(&mut self) -> Option<&mut EnvState> {
         self.state.as_mut()
+    }
+
+    /// Takes the distances the next reward differences from the state as it is now: after a
+    /// hand-built change (a teleported arm or base), the next reward pays only for the step.
+    pub fn remeasure(&mut self) {
+        if let Some(state) = &self.state {
+            self.before = Distances::of(state);
+        }
     }
 
     /// A start for the base near `goal`, per the config's initial-state distribution and
