@@ -184,3 +184,21 @@ fn the_oracles_open_and_close_drawers_and_the_fridge() {
         assert!(successes >= 2, "{name}: the oracle succeeded in {successes} of 3 starts");
     }
 }
+
+#[test]
+fn every_skill_config_loads_and_builds_its_environment() {
+    let mut paths = Vec::new();
+    for dir in ["configs/skills", "configs/skills/ablations"] {
+        for entry in std::fs::read_dir(dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                paths.push(path);
+            }
+        }
+    }
+    assert!(paths.len() >= 30, "{} configs", paths.len());
+    for path in paths {
+        let config = m3::task::EnvConfig::from_file(&path).unwrap_or_else(|e| panic!("{e}"));
+        RearrangeEnv::new(config).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    }
+}

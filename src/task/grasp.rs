@@ -122,16 +122,30 @@ enum Held {
     Handle { index: usize, joint: f64, end_effector: Vector3<f64> },
 }
 
+/// For this many control steps after a release (a third of a second), what was let go still
+/// passes through the robot: the abstract grasp holds an object inside the closed gripper, and
+/// without the fingers' opening, contact would fling it (or knock a handle's door) away.
+pub const RELEASE_STEPS: usize = 10;
+
 #[derive(Debug, Clone)]
 pub struct Grasp {
     pub objects: Vec<Graspable>,
     pub handles: Vec<Handle>,
     held: Option<Held>,
+    /// The body just let go and the control steps it still passes through the robot.
+    letting_go: Option<(usize, usize)>,
 }
 
 impl Grasp {
     pub fn new(objects: Vec<Graspable>, handles: Vec<Handle>) -> Grasp {
-        Grasp { objects, handles, held: None }
+        Grasp { objects, handles, held: None, letting_go: None }
+    }
+
+    fn body(&self, grip: Grip) -> usize {
+        match grip {
+            Grip::Object(i) => self.objects[i].body,
+            Grip::Handle(i) => self.handles[i].body,
+        }
     }
 
     /// What is held.
@@ -173,6 +187,7 @@ impl Grasp {
             Grip::Handle(index) => {
                 let handle = self.handles[index];
                 self.held = Some(Held::Handle { index, joint: handle.position(data), end_effector: ee });
+                self.letting_go = None;
                 set_held_body(data, Some(handle.body));
             }
         }
@@ -183,14 +198,35 @@ impl Grasp {
     pub fn attach(&mut self, index: usize, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<(), MujocoError> {
         let pose = data.body_pose(self.objects[index].body)?;
         self.held = Some(Held::Object { index, rotation: pose.rotation });
+        self.letting_go = None;
         set_held_body(data, Some(self.objects[index].body));
         self.follow(data, end_effector);
         Ok(())
     }
 
+    /// Lets go; what was held still passes through the robot for [`RELEASE_STEPS`] steps.
     pub fn release(&mut self, data: &mut Data) {
+        if let Some(grip) = self.held() {
+            let body = self.body(grip);
+            self.letting_go = Some((body, RELEASE_STEPS));
+            set_held_body(data, Some(body));
+        }
         self.held = None;
-        set_held_body(data, None);
+    }
+
+    /// Counts a control step: once the release's grace is over, what was let go touches the
+    /// robot again.
+    pub fn tick(&mut self, data: &mut Data) {
+        if let Some((body, steps)) = self.letting_go {
+            if steps <= 1 {
+                self.letting_go = None;
+                if self.held.is_none() {
+                    set_held_body(data, None);
+                }
+            } else {
+                self.letting_go = Some((body, steps - 1));
+            }
+        }
     }
 
     /// Puts the held object at the end-effector, or moves the held handle's joint with it

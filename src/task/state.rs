@@ -300,6 +300,8 @@ impl EnvState {
         }
         if events.released.is_some() {
             self.released_once = true;
+        } else {
+            self.grasp.tick(&mut self.scene.data);
         }
         let mut force = 0.0f64;
         for _ in 0..SUBSTEPS {

@@ -16,7 +16,7 @@
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::{carried_by_base, reach, reach_pointing, toward_rest_pose, turn_toward};
+use super::{StancePlan, carried_by_base, drive_straight, plan_straight_approach, reach, reach_pointing, toward_rest_pose, turn_toward};
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
 use crate::task::action::ACTION_DIM;
@@ -52,18 +52,14 @@ const DOOR_HAND_AHEAD: f64 = 0.7;
 const DOOR_HAND_GAIN: f64 = 0.2;
 /// The hand sweeps the door this much per step (rad).
 const FRIDGE_STEP: f64 = 0.04;
-/// Grasp once the hand is this close to its aim (m); the base is at its stance this close.
+/// Grasp once the hand is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.03;
-const AT_STANCE: f64 = 0.08;
 /// How far (rad) the base may face off the way it should at the start: a drawer is pulled along
 /// the base's heading; at the fridge, the arm reaches sideways.
 const DRAWER_FACING: f64 = 0.05;
 const FRIDGE_FACING: f64 = 0.6;
 /// The fridge door's width (m, `scene/furniture.rs`).
 const DOOR_WIDTH: f64 = 0.8;
-/// The base's speeds at full command for the manipulation skills (1.5 m/s, 1.5 rad/s, 30 Hz).
-const DRIVE_PER_STEP: f64 = 0.05;
-const TURN_PER_STEP: f64 = 0.05;
 /// Within this distance of the stance (m), the arm starts for the fridge's approach point.
 const EARLY_REACH: f64 = 1.0;
 /// Give up driving to the stance after this many steps (something is in the way).
@@ -93,15 +89,6 @@ enum Phase {
     Move,
     Retract,
     Rest,
-}
-
-/// Where the base goes before the arm works, and how.
-#[derive(Debug, Clone, Copy, PartialEq)]
-struct StancePlan {
-    target: [f64; 2],
-    backwards: bool,
-    /// The heading to face there (world, rad).
-    face: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -166,21 +153,16 @@ impl ArticulatedOracle {
                         *self.plan.insert(plan)
                     }
                 };
-                let mut action = still;
-                let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
-                if !self.arrived && dx.hypot(dy) > AT_STANCE / 2.0 && self.approach_steps < MAX_APPROACH_STEPS {
+                let drive = if self.arrived || self.approach_steps >= MAX_APPROACH_STEPS { None } else { drive_straight(&plan, base) };
+                if let Some((linear, angular)) = drive {
                     self.approach_steps += 1;
-                    // Straight there, forward or backing up as planned.
-                    let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
-                    let turn = wrap_angle(travel - base.yaw);
-                    action[1] = (turn * 2.0).clamp(-1.0, 1.0) as f32;
-                    if turn.abs() < 0.2 {
-                        let speed = (dx.hypot(dy) * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 };
-                        action[0] = speed as f32;
-                    }
+                    let mut action = still;
+                    action[0] = linear as f32;
+                    action[1] = angular as f32;
                     // At the fridge, the arm heads for the approach point on the way, aiming
                     // from where the base takes it.
-                    if let Some(point) = self.approach_point(s).filter(|_| dx.hypot(dy) < EARLY_REACH) {
+                    let near = (plan.target[0] - base.x).hypot(plan.target[1] - base.y) < EARLY_REACH;
+                    if let Some(point) = self.approach_point(s).filter(|_| near) {
                         let carried = carried_by_base(s, self.base_scale, [action[0], action[1]]);
                         let arm = reach(s, point - carried).unwrap_or(still);
                         action[2..9].copy_from_slice(&arm[2..9]);
@@ -319,8 +301,7 @@ impl ArticulatedOracle {
     }
 
     /// Where to stand and how to get there: of the cells the skill can be done from, the one
-    /// reached soonest in a straight line (forward, or backing up at half speed) and a turn to
-    /// face the work, at the manipulation skills' speeds.
+    /// reached soonest (see [`plan_straight_approach`]).
     fn plan_stance(&mut self, s: &EnvState, base: BasePose, joint: f64) -> StancePlan {
         let Some(index) = s.work_handle else { return StancePlan { target: [base.x, base.y], backwards: false, face: base.yaw } };
         let articulation = &s.apartment.articulations[index];
@@ -344,41 +325,8 @@ impl ArticulatedOracle {
             (aim.y - y).atan2(aim.x - x)
         };
         let tolerance = if self.skill.is_fridge() { FRIDGE_FACING } else { DRAWER_FACING };
-        let turning = |from: f64, to: f64| (wrap_angle(to - from).abs() - tolerance).max(0.0) / TURN_PER_STEP;
-        let here = s.grid.cell_at(base.x, base.y);
-        let mut best = StancePlan { target: stand, backwards: false, face };
-        let mut best_cost = f64::INFINITY;
-        for cell in cells {
-            let [x, y] = s.grid.center(cell);
-            let face = facing_at(x, y);
-            if Some(cell) == here {
-                let cost = turning(base.yaw, face);
-                if cost < best_cost {
-                    (best, best_cost) = (StancePlan { target: [base.x, base.y], backwards: false, face }, cost);
-                }
-                continue;
-            }
-            let (dx, dy) = (x - base.x, y - base.y);
-            let distance = dx.hypot(dy);
-            let clear = (1..=(distance / 0.05).ceil() as usize).all(|i| {
-                let t = (i as f64 * 0.05 / distance.max(1e-9)).min(1.0);
-                let (px, py) = (base.x + dx * t, base.y + dy * t);
-                crate::robot::Footprint::is_free(&s.grid, px, py) && self.clear_of_door(s, px, py)
-            });
-            if !clear {
-                continue;
-            }
-            let travel = dy.atan2(dx);
-            for backwards in [false, true] {
-                let heading = if backwards { travel + std::f64::consts::PI } else { travel };
-                let speed = if backwards { 0.5 * DRIVE_PER_STEP } else { DRIVE_PER_STEP };
-                let cost = wrap_angle(heading - base.yaw).abs() / TURN_PER_STEP + distance / speed + turning(heading, face);
-                if cost < best_cost {
-                    (best, best_cost) = (StancePlan { target: [x, y], backwards, face }, cost);
-                }
-            }
-        }
-        best
+        let clear = |x: f64, y: f64| self.clear_of_door(s, x, y);
+        plan_straight_approach(s, base, &cells, facing_at, tolerance, clear).unwrap_or(StancePlan { target: stand, backwards: false, face })
     }
 
     /// Whether a base at (x, y) keeps clear of the fridge door as it stands now (the grid is
@@ -479,7 +427,7 @@ impl ArticulatedOracle {
         let heading = Vector3::new(base.yaw.cos(), base.yaw.sin(), 0.0);
         let ahead = (ee - Vector3::new(base.x, base.y, ee.z)).dot(&heading);
         let forward = (target - ee).dot(&heading) + DOOR_HAND_GAIN * (ahead - DOOR_HAND_AHEAD);
-        let linear = (forward / DRIVE_PER_STEP).clamp(-1.0, 1.0) as f32;
+        let linear = (forward / super::DRIVE_PER_STEP).clamp(-1.0, 1.0) as f32;
         let facing = (target.y - base.y).atan2(target.x - base.x);
         let turn = (0.5 * turn_toward(base, facing)) as f32;
         let mut action = reach(s, target - carried_by_base(s, self.base_scale, [linear, turn])).unwrap_or([0.0; ACTION_DIM]);

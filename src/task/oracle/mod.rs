@@ -152,6 +152,81 @@ fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose, reverse_b
 /// Beyond this angle off the heading (rad), a target is best reached backwards.
 const REVERSE_BEYOND: f64 = 2.4;
 
+/// The base's speeds at full command for the manipulation skills (1.5 m/s, 1.5 rad/s, 30 Hz).
+const DRIVE_PER_STEP: f64 = 0.05;
+const TURN_PER_STEP: f64 = 0.05;
+
+/// Where the base goes before the arm works, and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct StancePlan {
+    target: [f64; 2],
+    backwards: bool,
+    /// The heading to face there (world, rad).
+    face: f64,
+}
+
+/// Of `cells`, the one the base reaches soonest: a turn, a straight drive (forward, or backing
+/// up at half speed) with its footprint free on the grid and `clear` all the way, and a turn to
+/// within `tolerance` of `facing(x, y)`, at the manipulation skills' speeds. The cell the base
+/// stands on costs only the turn. `None` when no cell can be reached in a straight line.
+fn plan_straight_approach(
+    s: &EnvState,
+    base: BasePose,
+    cells: &[crate::scene::Cell],
+    facing: impl Fn(f64, f64) -> f64,
+    tolerance: f64,
+    clear: impl Fn(f64, f64) -> bool,
+) -> Option<StancePlan> {
+    let turning = |from: f64, to: f64| (wrap_angle(to - from).abs() - tolerance).max(0.0) / TURN_PER_STEP;
+    let here = s.grid.cell_at(base.x, base.y);
+    let mut best: Option<(StancePlan, f64)> = None;
+    let mut consider = |plan: StancePlan, cost: f64| {
+        if best.is_none_or(|(_, c)| cost < c) {
+            best = Some((plan, cost));
+        }
+    };
+    for &cell in cells {
+        let [x, y] = s.grid.center(cell);
+        let face = facing(x, y);
+        if Some(cell) == here {
+            consider(StancePlan { target: [base.x, base.y], backwards: false, face }, turning(base.yaw, face));
+            continue;
+        }
+        let (dx, dy) = (x - base.x, y - base.y);
+        let distance = dx.hypot(dy);
+        let free = (1..=(distance / 0.05).ceil() as usize).all(|i| {
+            let t = (i as f64 * 0.05 / distance.max(1e-9)).min(1.0);
+            let (px, py) = (base.x + dx * t, base.y + dy * t);
+            crate::robot::Footprint::is_free(&s.grid, px, py) && clear(px, py)
+        });
+        if !free {
+            continue;
+        }
+        let travel = dy.atan2(dx);
+        for backwards in [false, true] {
+            let heading = if backwards { travel + std::f64::consts::PI } else { travel };
+            let speed = if backwards { 0.5 * DRIVE_PER_STEP } else { DRIVE_PER_STEP };
+            let cost = wrap_angle(heading - base.yaw).abs() / TURN_PER_STEP + distance / speed + turning(heading, face);
+            consider(StancePlan { target: [x, y], backwards, face }, cost);
+        }
+    }
+    best.map(|(plan, _)| plan)
+}
+
+/// The normalized (linear, angular) command that drives straight to the plan's target (turning
+/// first, then forward or backing up as planned); `None` once there (within 4 cm).
+fn drive_straight(plan: &StancePlan, base: BasePose) -> Option<(f64, f64)> {
+    let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
+    let distance = dx.hypot(dy);
+    if distance <= 0.04 {
+        return None;
+    }
+    let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
+    let turn = wrap_angle(travel - base.yaw);
+    let linear = if turn.abs() < 0.2 { (distance * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 } } else { 0.0 };
+    Some((linear, (turn * 2.0).clamp(-1.0, 1.0)))
+}
+
 /// The normalized angular command that turns the base toward world heading `yaw`.
 fn turn_toward(base: BasePose, yaw: f64) -> f64 {
     (wrap_angle(yaw - base.yaw) * 2.0).clamp(-1.0, 1.0)
