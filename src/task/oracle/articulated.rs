@@ -102,6 +102,8 @@ pub struct ArticulatedOracle {
     /// Where to stand (mobile), planned at the first step; whether the base got there, and
     /// the steps spent on the way.
     plan: Option<StancePlan>,
+    /// The base pose at the last approach step (to see a stalled drive).
+    last_base: Option<BasePose>,
     arrived: bool,
     approach_steps: usize,
     /// The fridge: the stance cells are ones the whole sweep is in reach from.
@@ -125,6 +127,7 @@ impl ArticulatedOracle {
             base_scale,
             phase: if mobile { Phase::Approach } else { Phase::Reach },
             plan: None,
+            last_base: None,
             arrived: false,
             approach_steps: 0,
             sweep_in_reach: false,
@@ -153,7 +156,11 @@ impl ArticulatedOracle {
                         *self.plan.insert(plan)
                     }
                 };
-                let drive = if self.arrived || self.approach_steps >= MAX_APPROACH_STEPS { None } else { drive_straight(&plan, base) };
+                let last = self.last_base.replace(base);
+                let drive = match self.plan.as_mut() {
+                    Some(plan) if !self.arrived && self.approach_steps < MAX_APPROACH_STEPS => drive_straight(plan, base, last),
+                    _ => None,
+                };
                 if let Some((linear, angular)) = drive {
                     self.approach_steps += 1;
                     let mut action = still;
@@ -303,7 +310,7 @@ impl ArticulatedOracle {
     /// Where to stand and how to get there: of the cells the skill can be done from, the one
     /// reached soonest (see [`plan_straight_approach`]).
     fn plan_stance(&mut self, s: &EnvState, base: BasePose, joint: f64) -> StancePlan {
-        let Some(index) = s.work_handle else { return StancePlan { target: [base.x, base.y], backwards: false, face: base.yaw } };
+        let Some(index) = s.work_handle else { return StancePlan::new([base.x, base.y], false, base.yaw) };
         let articulation = &s.apartment.articulations[index];
         let (stand, face) = self.stance(s, joint);
         let mut cells = if self.skill.is_fridge() {
@@ -326,7 +333,7 @@ impl ArticulatedOracle {
         };
         let tolerance = if self.skill.is_fridge() { FRIDGE_FACING } else { DRAWER_FACING };
         let clear = |x: f64, y: f64| self.clear_of_door(s, x, y);
-        plan_straight_approach(s, base, &cells, facing_at, tolerance, clear).unwrap_or(StancePlan { target: stand, backwards: false, face })
+        plan_straight_approach(s, base, &cells, facing_at, tolerance, clear).unwrap_or(StancePlan::new(stand, false, face))
     }
 
     /// Whether a base at (x, y) keeps clear of the fridge door as it stands now (the grid is

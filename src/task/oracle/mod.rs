@@ -163,7 +163,18 @@ struct StancePlan {
     backwards: bool,
     /// The heading to face there (world, rad).
     face: f64,
+    /// Driving steps in a row that brought the base no closer (the grid refused the move).
+    stalls: usize,
 }
+
+impl StancePlan {
+    fn new(target: [f64; 2], backwards: bool, face: f64) -> StancePlan {
+        StancePlan { target, backwards, face, stalls: 0 }
+    }
+}
+
+/// Give up a straight drive after this many steps in a row without progress.
+const MAX_STALLS: usize = 5;
 
 /// Of `cells`, the one the base reaches soonest: a turn, a straight drive (forward, or backing
 /// up at half speed) with its footprint free on the grid and `clear` all the way, and a turn to
@@ -189,7 +200,7 @@ fn plan_straight_approach(
         let [x, y] = s.grid.center(cell);
         let face = facing(x, y);
         if Some(cell) == here {
-            consider(StancePlan { target: [base.x, base.y], backwards: false, face }, turning(base.yaw, face));
+            consider(StancePlan::new([base.x, base.y], false, face), turning(base.yaw, face));
             continue;
         }
         let (dx, dy) = (x - base.x, y - base.y);
@@ -207,23 +218,27 @@ fn plan_straight_approach(
             let heading = if backwards { travel + std::f64::consts::PI } else { travel };
             let speed = if backwards { 0.5 * DRIVE_PER_STEP } else { DRIVE_PER_STEP };
             let cost = wrap_angle(heading - base.yaw).abs() / TURN_PER_STEP + distance / speed + turning(heading, face);
-            consider(StancePlan { target: [x, y], backwards, face }, cost);
+            consider(StancePlan::new([x, y], backwards, face), cost);
         }
     }
     best.map(|(plan, _)| plan)
 }
 
 /// The normalized (linear, angular) command that drives straight to the plan's target (turning
-/// first, then forward or backing up as planned); `None` once there (within 4 cm).
-fn drive_straight(plan: &StancePlan, base: BasePose) -> Option<(f64, f64)> {
+/// first, then forward or backing up as planned); `None` once there (within 4 cm), or once the
+/// base has stalled (the grid refusing the moves) [`MAX_STALLS`] steps in a row.
+fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>) -> Option<(f64, f64)> {
     let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
     let distance = dx.hypot(dy);
-    if distance <= 0.04 {
+    if distance <= 0.04 || plan.stalls >= MAX_STALLS {
         return None;
     }
     let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
     let turn = wrap_angle(travel - base.yaw);
     let linear = if turn.abs() < 0.2 { (distance * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 } } else { 0.0 };
+    // A drive step that moved nothing (the last command drove, the base stayed).
+    let moved = last.is_none_or(|l| (l.x - base.x).hypot(l.y - base.y) > 1e-4 || wrap_angle(l.yaw - base.yaw).abs() > 0.02);
+    plan.stalls = if moved { 0 } else { plan.stalls + 1 };
     Some((linear, (turn * 2.0).clamp(-1.0, 1.0)))
 }
 

@@ -8,7 +8,7 @@
 
 use nalgebra::Vector3;
 
-use super::{REVERSE_BEYOND, follow_field, reach, toward_rest_pose};
+use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -34,6 +34,8 @@ const MAX_CARRY_STEPS: usize = 40;
 const ABOVE: f64 = 0.08;
 /// Release a carried object with its centre this far above its goal (m): it drops onto it.
 const PLACE_ABOVE: f64 = 0.03;
+/// Face the object this closely (rad) before reaching.
+const FACING: f64 = 0.15;
 /// Grasp once the end-effector is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.04;
 
@@ -48,7 +50,15 @@ pub enum OracleTask {
 pub struct PickPlaceOracle {
     task: OracleTask,
     /// The standoff ring's geodesic field and its radii, made at the first drive.
-    field: Option<(DistanceField, std::ops::Range<f64>)>,
+    field: Option<(DistanceField, std::ops::Range<f64>, Vec<Cell>)>,
+    /// The straight drive to the ring (mobile), planned once the ring is known; `None` inside
+    /// when no ring cell lies in a straight line.
+    plan: Option<Option<StancePlan>>,
+    /// The base pose at the last step, and the steps in a row it has not moved.
+    last_base: Option<crate::robot::BasePose>,
+    stalls: usize,
+    /// The base stalled on its way to the ring: it works from where it stands.
+    stranded: bool,
     /// The end-effector has been over the object, so it may descend.
     hovered: bool,
     /// Where to lift the held object to before going back to rest, and whether it got there.
@@ -63,7 +73,7 @@ pub struct PickPlaceOracle {
 
 impl PickPlaceOracle {
     pub fn new(task: OracleTask, mobile: bool) -> PickPlaceOracle {
-        PickPlaceOracle { task, field: None, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
+        PickPlaceOracle { task, field: None, plan: None, last_base: None, stalls: 0, stranded: false, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
     }
 
     /// The action for the current state.
@@ -123,12 +133,34 @@ impl PickPlaceOracle {
             OracleTask::Place => s.goal,
         };
         let Ok(base) = s.robot.base_pose(data) else { return action };
-        if self.mobile && !self.in_ring(s, base, object) {
-            self.drive(s, base, object, &mut action);
+        // A base the grid will not let through to the ring works from where it stands.
+        let last = self.last_base.replace(base);
+        if last.is_some_and(|l| (l.x - base.x).hypot(l.y - base.y) < 1e-4 && wrap_angle(l.yaw - base.yaw).abs() < 0.02) {
+            self.stalls += 1;
+        } else {
+            self.stalls = 0;
+        }
+        self.stranded |= self.stalls >= 2 * MAX_STALLS;
+        if self.mobile && !self.stranded && !self.in_ring(s, base, object) {
+            // Straight to the ring cell reached soonest (turns included), else along the
+            // ring's geodesic field.
+            let field = &self.field;
+            let plan = self.plan.get_or_insert_with(|| {
+                let cells = field.as_ref().map_or(&[][..], |f| &f.2[..]);
+                let facing = |x: f64, y: f64| (object.y - y).atan2(object.x - x);
+                plan_straight_approach(s, base, cells, facing, FACING, |_, _| true)
+            });
+            match plan.as_mut().and_then(|p| drive_straight(p, base, last)) {
+                Some((linear, angular)) => {
+                    action[0] = linear as f32;
+                    action[1] = angular as f32;
+                }
+                None => self.drive(s, base, object, &mut action),
+            }
             return action;
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
-        if self.mobile && facing.abs() > 0.15 {
+        if self.mobile && facing.abs() > FACING {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
             return action;
         }
@@ -149,8 +181,8 @@ impl PickPlaceOracle {
         reach(s, error).unwrap_or(action)
     }
 
-    /// The radii of the ring the base should stand in, and its distance field.
-    fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, std::ops::Range<f64>) {
+    /// The radii of the ring the base should stand in, its cells and its distance field.
+    fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, std::ops::Range<f64>, Vec<Cell>) {
         self.field.get_or_insert_with(|| {
             let grid = &s.grid;
             let planar = |c: &Cell| {
@@ -170,7 +202,7 @@ impl PickPlaceOracle {
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
             let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
-            (grid.distances_from(&ring), radii)
+            (grid.distances_from(&ring), radii, ring)
         })
     }
 
