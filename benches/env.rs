@@ -1,6 +1,6 @@
 //! Environment steps per second (`cargo bench --bench env`): the Pick environment with the
-//! paper's observations (two 128×128 depth images + state), with laser + state, and with state
-//! only, on 1 and 2
+//! paper's observations (two 128×128 depth images + state), with two 64×64 depth images + state,
+//! with laser + state, and with state only, on 1 and 2
 //! threads (one environment per thread, each its own renderer), and where one step's time goes
 //! (physics: the control step's four MuJoCo steps, grasp and base; observation: rendering and
 //! the state sensors; the rest: action checks, reward, success and failure).
@@ -17,6 +17,8 @@ const STEPS: usize = 300;
 enum Sensors {
     /// The paper's: head and arm depth, 128² each, and the state sensors.
     Depth,
+    /// Head and arm depth at 64², and the state sensors.
+    SmallDepth,
     /// The base laser (64 beams) and the state sensors.
     Laser,
     State,
@@ -25,8 +27,11 @@ enum Sensors {
 fn config(sensors: Sensors) -> EnvConfig {
     use m3::task::Sensor;
     let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
-    if sensors != Sensors::Depth {
+    if !matches!(sensors, Sensors::Depth | Sensors::SmallDepth) {
         config.observation.sensors.retain(|s| !matches!(s, Sensor::HeadDepth | Sensor::ArmDepth));
+    }
+    if sensors == Sensors::SmallDepth {
+        config.observation.depth_size = 64;
     }
     if sensors == Sensors::Laser {
         config.observation.sensors.push(Sensor::Laser);
@@ -50,7 +55,7 @@ const WARM_UP: usize = 30;
 /// on this thread, after a warm-up (llvmpipe compiles its shaders on the first frames).
 fn run(sensors: Sensors, seed: u64) -> (f64, f64, f64) {
     let config = config(sensors);
-    let depth = sensors == Sensors::Depth;
+    let depth = matches!(sensors, Sensors::Depth | Sensors::SmallDepth);
     let observation = config.observation.clone();
     let mut env = RearrangeEnv::new(config).unwrap();
     env.reset(Some(seed)).unwrap();
@@ -81,7 +86,7 @@ fn run(sensors: Sensors, seed: u64) -> (f64, f64, f64) {
 fn main() {
     println!("| observations | threads | env steps/s (aggregate) | physics ms/step | observation ms/step | rest ms/step |");
     println!("|---|---|---|---|---|---|");
-    for (sensors, label) in [(Sensors::Depth, "2 × 128² depth + state"), (Sensors::Laser, "laser (64 beams) + state"), (Sensors::State, "state only")] {
+    for (sensors, label) in [(Sensors::Depth, "2 × 128² depth + state"), (Sensors::SmallDepth, "2 × 64² depth + state"), (Sensors::Laser, "laser (64 beams) + state"), (Sensors::State, "state only")] {
         for threads in [1u64, 2] {
             let results: Vec<(f64, f64, f64)> = std::thread::scope(|s| {
                 let handles: Vec<_> = (0..threads).map(|i| s.spawn(move || run(sensors, 1 + i))).collect();

@@ -27,7 +27,7 @@ fn main() {
             }
         }
         for c in s.data().contacts() {
-            if c.force.norm() > 500.0 {
+            if c.force.norm() > 50.0 {
                 let m = &s.scene.model;
                 let n = |b| m.name(m3::mujoco::ObjKind::Body, b).unwrap_or("?").to_string();
                 println!("      contact {} - {} f={:.0} d={:.3} at {:.2?}", n(c.body1), n(c.body2), c.force.norm(), c.distance, c.position.as_slice());

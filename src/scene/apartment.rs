@@ -58,6 +58,37 @@ impl Placement {
     }
 }
 
+/// A door open less than this (rad) stays out of the navigation grid.
+const DOOR_CLOSED: f64 = 0.05;
+
+/// The navigation grid of walls, furniture and any extra obstacles (open doors).
+fn navigation_grid(walls: &[Rect], furniture: &[Placement], extra: &[Rect]) -> NavGrid {
+    let mut obstacles: Vec<Rect> = walls.to_vec();
+    obstacles.extend(furniture.iter().map(Placement::footprint));
+    obstacles.extend_from_slice(extra);
+    let t = WALL_THICKNESS;
+    NavGrid::build([-t, -t], [WIDTH + t, DEPTH + t], &obstacles, ROBOT_RADIUS)
+}
+
+/// The footprint of door `door` open `q` rad: its leaf (0.8 m, with the handle 0.07 m thick)
+/// turned about its hinge. The hinge is where the handle's offset says the leaf starts: the
+/// closed handle lies 0.735 m along the leaf from it (`furniture.rs`).
+fn door_footprint(door: &Articulation, q: f64) -> Rect {
+    let (leaf, thickness) = (0.8, 0.07);
+    // The hinge in the furniture's frame: the closed leaf runs along −y from it.
+    let hinge = door.furniture_frame * nalgebra::Point3::new(door.shape.handle_offset.x - thickness, door.shape.handle_offset.y + 0.735, 0.0);
+    let (_, _, yaw) = door.furniture_frame.rotation.euler_angles();
+    // Open by q, the leaf points along the furniture's (sin q, −cos q), its outer face (and
+    // handle) toward (cos q, sin q).
+    let direction = yaw + q - std::f64::consts::FRAC_PI_2;
+    let outward = yaw + q;
+    let middle = [
+        hinge.x + 0.5 * leaf * direction.cos() + 0.5 * thickness * outward.cos(),
+        hinge.y + 0.5 * leaf * direction.sin() + 0.5 * thickness * outward.sin(),
+    ];
+    Rect { x: middle[0], y: middle[1], yaw: direction, half: [0.5 * leaf, 0.5 * thickness] }
+}
+
 /// One macro layout: the large furniture and interior walls, and where the sofa and TV stand
 /// stand before the micro variation nudges them.
 struct MacroLayout {
@@ -289,10 +320,7 @@ impl Apartment {
         furniture: Vec<Placement>,
         walls: Vec<Rect>,
     ) -> Apartment {
-        let mut obstacles: Vec<Rect> = walls.clone();
-        obstacles.extend(furniture.iter().map(Placement::footprint));
-        let t = WALL_THICKNESS;
-        let grid = NavGrid::build([-t, -t], [WIDTH + t, DEPTH + t], &obstacles, ROBOT_RADIUS);
+        let grid = navigation_grid(&walls, &furniture, &[]);
         let mut receptacles = Vec::new();
         let mut articulations = Vec::new();
         for placement in &furniture {
@@ -324,6 +352,21 @@ impl Apartment {
             articulations,
             grid,
         }
+    }
+
+    /// Rebuilds the navigation grid with the doors that `joints` (joint name → position, as an
+    /// episode gives them) hold open standing in the way: an open fridge door reaches 0.8 m
+    /// into the room from floor to top. (Open drawers hang above the base and stay out.)
+    pub fn open_doors(&mut self, joints: &std::collections::BTreeMap<String, f64>) {
+        let doors: Vec<Rect> = self
+            .articulations
+            .iter()
+            .filter(|a| a.shape.kind == super::ArticulationKind::Door)
+            .filter_map(|a| Some((a, *joints.get(&a.shape.joint)?)))
+            .filter(|&(_, q)| q > DOOR_CLOSED)
+            .map(|(a, q)| door_footprint(a, q))
+            .collect();
+        self.grid = navigation_grid(&self.walls, &self.furniture, &doors);
     }
 
     /// Every receptacle and handle has navigable cells within [`REACH`] in the plane.

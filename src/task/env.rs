@@ -289,10 +289,10 @@ impl RearrangeEnv {
         })
     }
 
-    /// Sets the container and the other drawers as the config asks.
-    fn set_articulations(&mut self, state: &mut EnvState, episode: &Episode) -> Result<(), TaskError> {
-        if let (Some([lo, hi]), Some(index)) = (self.config.container_joint, state.work_handle) {
-            let q = if hi > lo { self.rng.random_range(lo..hi) } else { lo };
+    /// Sets the container (to `container_joint`, drawn from the config's range) and the other
+    /// drawers as the config asks.
+    fn set_articulations(&mut self, state: &mut EnvState, episode: &Episode, container_joint: Option<f64>) -> Result<(), TaskError> {
+        if let (Some(q), Some(index)) = (container_joint, state.work_handle) {
             state.set_articulation(index, q, episode)?;
         }
         if let Some(max) = self.config.other_drawers_open {
@@ -320,7 +320,7 @@ impl RearrangeEnv {
                 Towards::Goal => false,
                 Towards::Either => self.rng.random_bool(0.5),
             };
-            let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
+            let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
             let wanted = self.target_in();
             let candidates: Vec<&crate::episode::Target> = episode
                 .targets
@@ -342,6 +342,18 @@ impl RearrangeEnv {
             } else {
                 (Vector3::from(target.goal), target.goal_receptacle.clone())
             };
+            // The container's joint as the skill starts it, and the grid with the doors open
+            // as they will stand.
+            let container = apartment.container_of(&receptacle).map(|c| c.shape.joint.clone());
+            let container_joint = match (self.config.container_joint, &container) {
+                (Some([lo, hi]), Some(_)) => Some(if hi > lo { self.rng.random_range(lo..hi) } else { lo }),
+                _ => None,
+            };
+            let mut joints = episode.articulations.clone();
+            if let (Some(q), Some(joint)) = (container_joint, &container) {
+                joints.insert(joint.clone(), q);
+            }
+            apartment.open_doors(&joints);
             let goal_field = match self.config.subtask.navigation() {
                 Some(nav) => match navigation_goal(nav, &apartment, &receptacle, goal) {
                     Some(field) => Some(field),
@@ -355,7 +367,7 @@ impl RearrangeEnv {
             if self.config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
                 state.exempt_gripper_contacts();
             }
-            self.set_articulations(&mut state, &episode)?;
+            self.set_articulations(&mut state, &episode, container_joint)?;
             if self.config.subtask.navigation().is_none() {
                 let noise = &self.config.start_noise;
                 let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));

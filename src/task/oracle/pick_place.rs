@@ -1,14 +1,18 @@
-//! The Pick and Place oracles: drive the base along the grid's geodesic field to a cell 0.45–0.7 m from the
-//! object (or goal), turn to face it, bring the end-effector 8 cm above the object with damped
-//! least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above first; the
-//! abstract grasp reaches 15 cm), grasp (Pick) or release 3 cm above the goal (Place), lift
-//! 20 cm, back the base away (mobile), move in a straight line to the rest position, then match
-//! the rest pose joint by joint. The base stands in front of the receptacle's furniture where the
-//! grid allows.
+//! The Pick and Place oracles: drive the base to a cell 0.55–0.8 m from the object (or goal),
+//! in front of its furniture where the grid allows (straight to the cell reached soonest, else
+//! along the grid's geodesic field), turn to face it, bring the end-effector 8 cm above the
+//! object with damped least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above
+//! first; the abstract grasp reaches 15 cm), grasp (Pick) or release 3 cm above the goal (Place),
+//! lift 20 cm, back the base away (mobile), move in a straight line to the rest position, then
+//! match the rest pose joint by joint.
+//!
+//! A fridge shelf has a shelf above it: there the base stands 0.85–1.1 m off, and the hand comes
+//! in level from the front (from 25 cm out), the gripper turning to point in, and leaves the
+//! same way, lifting only 3 cm. (This works poorly yet: the wrist meets the shelf above.)
 
 use nalgebra::Vector3;
 
-use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, toward_rest_pose};
+use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -20,6 +24,10 @@ const STANDOFF: std::ops::Range<f64> = 0.55..0.8;
 const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
+/// In a fridge: stand this far off, come in level from this far out, lift this little.
+const SHELF_STANDOFF: std::ops::Range<f64> = 0.85..1.1;
+const SHELF_HOVER: f64 = 0.25;
+const SHELF_LIFT: f64 = 0.03;
 /// Lift a grasped object (or the emptied gripper) this much before going back to rest, trying
 /// for at most so many steps.
 const LIFT: f64 = 0.2;
@@ -38,6 +46,12 @@ const PLACE_ABOVE: f64 = 0.03;
 const FACING: f64 = 0.15;
 /// Grasp once the end-effector is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.04;
+
+/// When the skill works at a fridge shelf, the fridge's outward direction (level, world frame).
+fn shelf_front(s: &EnvState) -> Option<Vector3<f64>> {
+    let container = s.apartment.container_of(&s.work_receptacle)?;
+    (container.shape.kind == crate::scene::ArticulationKind::Door).then(|| container.furniture_frame.rotation * Vector3::x())
+}
 
 /// Which subtask an oracle does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -90,7 +104,13 @@ impl PickPlaceOracle {
     fn return_to_rest(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
         let action = [0.0f32; ACTION_DIM];
         let data = s.data();
-        let lift = *self.lift.get_or_insert(s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
+        let lift = *self.lift.get_or_insert_with(|| {
+            let up = match shelf_front(s) {
+                Some(out) => out * SHELF_HOVER + Vector3::new(0.0, 0.0, SHELF_LIFT),
+                None => Vector3::new(0.0, 0.0, LIFT),
+            };
+            s.ee_position() + up
+        });
         if !self.lifted {
             let error = lift - s.ee_position();
             self.lift_steps += 1;
@@ -164,13 +184,15 @@ impl PickPlaceOracle {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
             return action;
         }
-        let hover = object + Vector3::new(0.0, 0.0, HOVER);
+        let shelf = shelf_front(s);
+        let hover = object + shelf.map_or(Vector3::new(0.0, 0.0, HOVER), |out| out * SHELF_HOVER + Vector3::new(0.0, 0.0, 0.03));
         if (hover - s.ee_position()).norm() < CLOSE_ENOUGH {
             self.hovered = true;
         }
-        let above = match self.task {
-            OracleTask::Pick => ABOVE,
-            OracleTask::Place => PLACE_ABOVE,
+        let above = match (self.task, shelf) {
+            (OracleTask::Pick, None) => ABOVE,
+            (OracleTask::Pick, Some(_)) => 0.02,
+            (OracleTask::Place, _) => PLACE_ABOVE,
         };
         let aim = if self.hovered { object + Vector3::new(0.0, 0.0, above) } else { hover };
         let error = aim - s.ee_position();
@@ -178,7 +200,12 @@ impl PickPlaceOracle {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
-        reach(s, error).unwrap_or(action)
+        // Into a fridge shelf, the gripper level and pointing in, so that the wrist stays below the
+        // shelf above.
+        match shelf {
+            Some(out) => reach_pointing(s, error, -out).unwrap_or(action),
+            None => reach(s, error).unwrap_or(action),
+        }
     }
 
     /// The radii of the ring the base should stand in, its cells and its distance field.
@@ -200,7 +227,8 @@ impl PickPlaceOracle {
             let preferred: Vec<Cell> = near.iter().copied().filter(in_front).collect();
             let candidates = if preferred.is_empty() { near } else { preferred };
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
-            let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
+            let standoff = if shelf_front(s).is_some() { SHELF_STANDOFF } else { STANDOFF };
+            let radii = standoff.start.max(closest)..standoff.end.max(closest + STANDOFF_WIDTH);
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
             (grid.distances_from(&ring), radii, ring)
         })
