@@ -353,6 +353,10 @@ impl RearrangeEnv {
             if let (Some(q), Some(joint)) = (container_joint, &container) {
                 joints.insert(joint.clone(), q);
             }
+            // A door the skill itself moves stays out: the base follows it as it swings.
+            if let (Some(_), Some(joint)) = (self.config.subtask.articulated(), &container) {
+                joints.remove(joint);
+            }
             apartment.open_doors(&joints);
             let goal_field = match self.config.subtask.navigation() {
                 Some(nav) => match navigation_goal(nav, &apartment, &receptacle, goal) {

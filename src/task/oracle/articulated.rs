@@ -68,6 +68,8 @@ const MAX_APPROACH_STEPS: usize = 80;
 const FRIDGE_CLEARANCE: f64 = 1.15;
 /// The grasp point must stay this far from the base centre, in the plane (m).
 const FRIDGE_REACH: std::ops::Range<f64> = 0.35..0.9;
+/// Stances at the fridge keep this much room around the base's footprint (m).
+const FRIDGE_MARGIN: f64 = 0.15;
 /// Approaching the fridge, any cell this close to the stance will do (m).
 const FRIDGE_AT_STANCE: f64 = 0.2;
 /// The hand takes the fridge's handle from this close (m).
@@ -314,7 +316,14 @@ impl ArticulatedOracle {
         let articulation = &s.apartment.articulations[index];
         let (stand, face) = self.stance(s, joint);
         let mut cells = if self.skill.is_fridge() {
-            let sweep = self.sweep_stances(s, joint);
+            // The arm swings wide at the fridge: keep a margin from walls and furniture.
+            let roomy = |c: &crate::scene::Cell| {
+                let [x, y] = s.grid.center(*c);
+                [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)]
+                    .iter()
+                    .all(|(dx, dy)| crate::robot::Footprint::is_free(&s.grid, x + dx * FRIDGE_MARGIN, y + dy * FRIDGE_MARGIN))
+            };
+            let sweep: Vec<_> = self.sweep_stances(s, joint).into_iter().filter(roomy).collect();
             self.sweep_in_reach = !sweep.is_empty();
             if sweep.is_empty() { s.grid.cells_within(stand[0], stand[1], FRIDGE_AT_STANCE) } else { sweep }
         } else {
