@@ -13,3 +13,4 @@ pub const PHYSICS_TIMESTEP: f64 = 1.0 / 120.0;
 pub mod scene;
 pub mod episode;
 pub mod task;
+pub mod chain;
