@@ -1,12 +1,15 @@
 //! Skill chaining (the paper's Section 3.3 and its "Evaluation" appendix): the task plans as
 //! data, and the stage goals that progressive evaluation counts.
 //!
-//! Built so far: the plans and the stages with their predicates. The runner that executes a
-//! plan skill by skill with the appendix's termination rules, the method configs and
-//! `evaluate-task` are still to come.
+//! Built so far: the plans, the stages with their predicates, method configs and the runner
+//! that executes a plan skill by skill (the oracle method). Learned methods (after the PPO
+//! issue), evaluation seeds, the JSON/plot/video reports and `evaluate-task`'s full interface
+//! are still to come.
 
 pub mod plan;
+pub mod runner;
 pub mod stages;
 
 pub use plan::{Container, End, PlanStep, Skill, plan};
+pub use runner::{ChainError, EpisodeResult, Method, run_episode};
 pub use stages::{Predicate, Progress, Stage, StageError, stages};

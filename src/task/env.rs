@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
 use super::action::{ACTION_DIM, Action, ActionSpace, GripperMask, NAV_ACTIONS};
-use super::navigate::{self, GoalKind, NavigateConfig, Towards};
+use super::navigate::{self, Towards};
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
 use super::subtask::SubtaskConfig;
@@ -19,7 +19,7 @@ use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Apartment, ArticulationKind, Cell, DistanceField};
+use crate::scene::{Apartment, ArticulationKind, Cell};
 
 /// Where a skill starts (the paper's stationary and mobile variants).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -181,20 +181,6 @@ pub struct RearrangeEnv {
 fn clipped_normal(rng: &mut ChaCha8Rng, sigma: f64, clip: f64) -> f64 {
     let (u, v): (f64, f64) = (rng.random_range(f64::EPSILON..1.0), rng.random());
     ((-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos() * sigma).clamp(-clip, clip)
-}
-
-/// Navigation's goal for a target at `goal` on `receptacle`: its region's cells, or the one
-/// cell of a point goal, as a geodesic field; `None` when no cell qualifies.
-fn navigation_goal(nav: &NavigateConfig, apartment: &Apartment, receptacle: &str, goal: Vector3<f64>) -> Option<DistanceField> {
-    let region = navigate::region_cells(apartment, receptacle, [goal.x, goal.y], nav.region_radius);
-    let cells = match nav.goal {
-        GoalKind::Region => region,
-        GoalKind::Point => {
-            let container = apartment.container_of(receptacle).is_some();
-            vec![navigate::point_cell(&apartment.grid, &region, [goal.x, goal.y], container)?]
-        }
-    };
-    (!cells.is_empty()).then(|| apartment.grid.distances_from(&cells))
 }
 
 /// How many starts to try before giving up on an episode's target.
@@ -359,7 +345,7 @@ impl RearrangeEnv {
             }
             apartment.open_doors(&joints);
             let goal_field = match self.config.subtask.navigation() {
-                Some(nav) => match navigation_goal(nav, &apartment, &receptacle, goal) {
+                Some(nav) => match navigate::goal_field(nav, &apartment, &receptacle, goal) {
                     Some(field) => Some(field),
                     None => continue,
                 },

@@ -12,7 +12,9 @@
 use serde::Deserialize;
 
 use super::state::{Distances, EnvState, StepEvents};
-use crate::scene::{Apartment, ArticulationKind, Cell, NavGrid};
+use nalgebra::Vector3;
+
+use crate::scene::{Apartment, ArticulationKind, Cell, DistanceField, NavGrid};
 
 /// Which navigation goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -108,6 +110,20 @@ pub fn point_cell(grid: &NavGrid, region: &[Cell], target: [f64; 2], container: 
         };
         d(a).total_cmp(&d(b))
     })
+}
+
+/// Navigation's goal for a target at `goal` on `receptacle`: its region's cells, or the one cell
+/// of a point goal, as a geodesic field; `None` when no cell qualifies.
+pub fn goal_field(config: &NavigateConfig, apartment: &Apartment, receptacle: &str, goal: Vector3<f64>) -> Option<DistanceField> {
+    let region = region_cells(apartment, receptacle, [goal.x, goal.y], config.region_radius);
+    let cells = match config.goal {
+        GoalKind::Region => region,
+        GoalKind::Point => {
+            let container = apartment.container_of(receptacle).is_some();
+            vec![point_cell(&apartment.grid, &region, [goal.x, goal.y], container)?]
+        }
+    };
+    (!cells.is_empty()).then(|| apartment.grid.distances_from(&cells))
 }
 
 pub fn at_goal(config: &NavigateConfig, d: &Distances) -> bool {

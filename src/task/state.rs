@@ -116,12 +116,9 @@ impl EnvState {
             .iter()
             .map(|a| Handle::bind(model, &a.shape.joint, &a.shape.handle_site, a.shape.range))
             .collect::<Result<_, _>>()?;
-        let work_handle = apartment
-            .container_of(work_receptacle)
-            .and_then(|c| apartment.articulations.iter().position(|a| a.shape.name == c.shape.name));
         let robot_bodies = (0..model.nbody()).map(|b| model.body_root(b).is_ok_and(|root| root == robot.base_body)).collect();
         let rest_in_base = robot.end_effector_in_base(&scene.data)?;
-        Ok(EnvState {
+        let mut state = EnvState {
             scene,
             robot,
             grid: apartment.grid.clone(),
@@ -130,7 +127,7 @@ impl EnvState {
             grasp: Grasp::new(objects, handles),
             target,
             goal,
-            work_handle,
+            work_handle: None,
             goal_field: None,
             rest_in_base,
             force: 0.0,
@@ -139,7 +136,25 @@ impl EnvState {
             robot_bodies,
             exempt_gripper: Vec::new(),
             released_once: false,
-        })
+        };
+        state.retarget(target, goal, work_receptacle);
+        Ok(state)
+    }
+
+    /// Points the state at another target (the chaining runner, between skills): object
+    /// `target` (index into the grasp's objects) at `goal` on `work_receptacle`, its container
+    /// the work handle; no navigation goal, every contact counted, nothing released yet.
+    pub fn retarget(&mut self, target: usize, goal: Vector3<f64>, work_receptacle: &str) {
+        self.target = target;
+        self.goal = goal;
+        self.work_receptacle = work_receptacle.to_string();
+        self.work_handle = self
+            .apartment
+            .container_of(work_receptacle)
+            .and_then(|c| self.apartment.articulations.iter().position(|a| a.shape.name == c.shape.name));
+        self.goal_field = None;
+        self.exempt_gripper = Vec::new();
+        self.released_once = false;
     }
 
     /// Stops counting contacts between the gripper and the work handle's furniture as

@@ -1,0 +1,283 @@
+//! The chaining runner: executes a task's plan on one episode, one skill after another, with the
+//! evaluation appendix's termination rules (the runner's own, not the skills' privileged success
+//! checks), resetting the arm to rest after each skill, counting the stages as it goes.
+//!
+//! - Pick ends when something is held and the end-effector is within 15 cm of rest;
+//! - Place when nothing is held and the end-effector is within 15 cm of rest (what is still
+//!   held at its end is released);
+//! - Open and Close when the end-effector is within 15 cm of rest after having been 30 cm away;
+//! - Navigate when it calls stop;
+//! - every skill also at its maximum steps, and the whole task at its own limit.
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::Vector3;
+use serde::Deserialize;
+
+use super::plan::{Container, End, PlanStep, Skill, plan};
+use super::stages::{Progress, StageError};
+use crate::episode::{Episode, Task};
+use crate::scene::Apartment;
+use crate::task::action::Action;
+use crate::task::oracle::Oracle;
+use crate::task::state::EnvState;
+use crate::task::{EnvConfig, GripperMask, TaskError, navigate};
+
+/// Within this distance of rest (m) the manipulation skills may end.
+pub const REST_DISTANCE: f64 = 0.15;
+/// Open and Close must first take the end-effector this far from rest (m).
+pub const AWAY_DISTANCE: f64 = 0.3;
+/// Control steps of the arm's reset to rest after each skill.
+pub const ARM_RESET_STEPS: usize = 50;
+
+/// The whole task's step limit.
+pub fn task_step_limit(task: Task) -> usize {
+    match task {
+        Task::TidyHouse => 5000,
+        Task::PrepareGroceries => 4000,
+        Task::SetTable => 4500,
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum ChainError {
+    #[error("method config {path}: {message}")]
+    Config { path: PathBuf, message: String },
+    #[error(transparent)]
+    Stage(#[from] StageError),
+    #[error(transparent)]
+    Task(#[from] TaskError),
+    #[error(transparent)]
+    Scene(#[from] crate::scene::SceneError),
+}
+
+/// Which policy drives the skills.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Policy {
+    /// The scripted oracles of `task::oracle`.
+    Oracle,
+}
+
+/// The skill config each kind of plan step runs.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SkillPaths {
+    pub navigate: PathBuf,
+    pub pick: PathBuf,
+    pub place: PathBuf,
+    pub pick_drawer: PathBuf,
+    pub pick_fridge: PathBuf,
+    pub place_fridge: PathBuf,
+    pub open_drawer: PathBuf,
+    pub close_drawer: PathBuf,
+    pub open_fridge: PathBuf,
+    pub close_fridge: PathBuf,
+}
+
+/// A method config file (`configs/methods/`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MethodConfig {
+    pub name: String,
+    pub policy: Policy,
+    pub skills: SkillPaths,
+}
+
+/// A method, its skill configs loaded.
+#[derive(Debug, Clone)]
+pub struct Method {
+    pub name: String,
+    pub policy: Policy,
+    skills: Vec<(SkillKey, EnvConfig)>,
+}
+
+/// The kinds of plan step a method names a skill for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum SkillKey {
+    Navigate,
+    Pick,
+    Place,
+    PickDrawer,
+    PickFridge,
+    PlaceFridge,
+    OpenDrawer,
+    CloseDrawer,
+    OpenFridge,
+    CloseFridge,
+}
+
+impl SkillKey {
+    fn of(step: &PlanStep) -> Option<SkillKey> {
+        Some(match (step.skill, step.container) {
+            (Skill::Navigate, _) => SkillKey::Navigate,
+            (Skill::Pick, None) => SkillKey::Pick,
+            (Skill::Pick, Some(Container::Drawer)) => SkillKey::PickDrawer,
+            (Skill::Pick, Some(Container::Fridge)) => SkillKey::PickFridge,
+            (Skill::Place, None) => SkillKey::Place,
+            (Skill::Place, Some(Container::Fridge)) => SkillKey::PlaceFridge,
+            (Skill::Open, Some(Container::Drawer)) => SkillKey::OpenDrawer,
+            (Skill::Open, Some(Container::Fridge)) => SkillKey::OpenFridge,
+            (Skill::Close, Some(Container::Drawer)) => SkillKey::CloseDrawer,
+            (Skill::Close, Some(Container::Fridge)) => SkillKey::CloseFridge,
+            _ => return None,
+        })
+    }
+}
+
+impl Method {
+    /// Reads a method config and every skill config it names; a missing or malformed file, or a
+    /// skill config of the wrong kind, is an error naming the file.
+    pub fn from_file(path: &Path) -> Result<Method, ChainError> {
+        let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        let config: MethodConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        let s = &config.skills;
+        let named = [
+            (SkillKey::Navigate, &s.navigate, "navigate"),
+            (SkillKey::Pick, &s.pick, "pick"),
+            (SkillKey::Place, &s.place, "place"),
+            (SkillKey::PickDrawer, &s.pick_drawer, "pick"),
+            (SkillKey::PickFridge, &s.pick_fridge, "pick"),
+            (SkillKey::PlaceFridge, &s.place_fridge, "place"),
+            (SkillKey::OpenDrawer, &s.open_drawer, "open_drawer"),
+            (SkillKey::CloseDrawer, &s.close_drawer, "close_drawer"),
+            (SkillKey::OpenFridge, &s.open_fridge, "open_fridge"),
+            (SkillKey::CloseFridge, &s.close_fridge, "close_fridge"),
+        ];
+        let mut skills = Vec::new();
+        for (key, skill_path, kind) in named {
+            let skill = EnvConfig::from_file(skill_path)?;
+            if skill.subtask.name() != kind {
+                return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));
+            }
+            skills.push((key, skill));
+        }
+        Ok(Method { name: config.name, policy: config.policy, skills })
+    }
+
+    fn skill(&self, step: &PlanStep) -> Option<&EnvConfig> {
+        let key = SkillKey::of(step)?;
+        self.skills.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
+    }
+}
+
+/// How one plan step ended.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct StepOutcome {
+    pub step: String,
+    /// "done" (its termination rule), "time limit", "task limit" or "diverged".
+    pub ending: &'static str,
+    pub steps: usize,
+}
+
+/// One episode's evaluation.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct EpisodeResult {
+    pub episode_id: usize,
+    /// Stages completed, in order (progressive completion).
+    pub stages_completed: usize,
+    pub stages: usize,
+    pub steps: usize,
+    pub outcomes: Vec<StepOutcome>,
+}
+
+/// Runs `method` on `episode`: the task's plan, skill after skill, from the robot's default
+/// start with its arm at rest.
+pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, ChainError> {
+    let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id)?;
+    apartment.open_doors(&episode.articulations);
+    let base = apartment.default_robot_start();
+    let first = &episode.targets[0];
+    let index = |object: &str| episode.objects.iter().position(|o| o.name == object);
+    let target0 = index(&first.object).ok_or_else(|| TaskError::State(format!("episode {} has no object {}", episode.episode_id, first.object)))?;
+    let mut state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
+    let mut progress = Progress::new(episode, &state.apartment)?;
+    let limit = task_step_limit(episode.task);
+    let mut steps = 0;
+    let mut outcomes = Vec::new();
+    for step in plan(episode.task) {
+        let label = step.label();
+        if steps >= limit {
+            outcomes.push(StepOutcome { step: label, ending: "task limit", steps: 0 });
+            continue;
+        }
+        let config = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
+        let target = &episode.targets[step.target];
+        let object = index(&target.object).ok_or_else(|| TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object)))?;
+        let (goal, receptacle) = match step.end {
+            End::Start => (Vector3::from(target.start), target.start_receptacle.as_str()),
+            End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),
+        };
+        state.retarget(object, goal, receptacle);
+        if let Some(nav) = config.subtask.navigation() {
+            state.goal_field = navigate::goal_field(nav, &state.apartment, receptacle, goal);
+        }
+        if config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
+            state.exempt_gripper_contacts();
+        }
+        let driver = match method.policy {
+            Policy::Oracle => Oracle::for_config(config),
+        };
+        let (ending, taken) = run_skill(&mut state, driver, config, &step, &mut progress, limit - steps)?;
+        steps += taken;
+        outcomes.push(StepOutcome { step: label, ending, steps: taken });
+        if ending == "diverged" {
+            break;
+        }
+        if step.skill == Skill::Place && state.grasp.held().is_some() {
+            state.grasp.release(&mut state.scene.data);
+        }
+        steps += reset_arm(&mut state, &mut progress, limit - steps)?;
+    }
+    Ok(EpisodeResult { episode_id: episode.episode_id, stages_completed: progress.completed(), stages: progress.names().count(), steps, outcomes })
+}
+
+/// One skill, driven by `oracle`, until its termination rule, its maximum steps or the task's
+/// remaining `budget`; returns how it ended and the steps it took.
+fn run_skill(state: &mut EnvState, mut oracle: Oracle, config: &EnvConfig, step: &PlanStep, progress: &mut Progress, budget: usize) -> Result<(&'static str, usize), ChainError> {
+    let navigation = config.subtask.navigation().is_some();
+    let mask = config.subtask.gripper_mask();
+    let mut been_away = false;
+    for taken in 1..=config.max_steps.min(budget) {
+        let raw = oracle.act(state);
+        let action = if navigation { Action::from_discrete(&raw, config.base_scale)? } else { Action::from_normalized(&raw, config.base_scale)? };
+        match state.control_step(&action, mask) {
+            Ok(_) => {}
+            Err(TaskError::Diverged(_)) => return Ok(("diverged", taken)),
+            Err(e) => return Err(e.into()),
+        }
+        progress.update(state);
+        let at_rest = state.ee_to_rest() <= REST_DISTANCE;
+        been_away |= state.ee_to_rest() >= AWAY_DISTANCE;
+        let done = match step.skill {
+            Skill::Navigate => action.stop,
+            Skill::Pick => state.grasp.held().is_some() && at_rest,
+            Skill::Place => state.grasp.held().is_none() && at_rest,
+            Skill::Open | Skill::Close => been_away && at_rest,
+        };
+        if done {
+            return Ok(("done", taken));
+        }
+    }
+    Ok((if budget < config.max_steps { "task limit" } else { "time limit" }, config.max_steps.min(budget)))
+}
+
+/// Sets the arm's PD targets to the rest pose and lets it settle for [`ARM_RESET_STEPS`] steps
+/// (or what is left of the task's budget); returns the steps taken.
+fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize) -> Result<usize, ChainError> {
+    let data = &mut state.scene.data;
+    let deltas: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| rest - now).collect();
+    state.robot.add_to_arm_targets(data, &deltas);
+    let still = Action::still();
+    let steps = ARM_RESET_STEPS.min(budget);
+    for _ in 0..steps {
+        match state.control_step(&still, GripperMask::NoRelease) {
+            Ok(_) => {}
+            Err(TaskError::Diverged(_)) => break,
+            Err(e) => return Err(e.into()),
+        }
+        progress.update(state);
+    }
+    Ok(steps)
+}
