@@ -210,6 +210,7 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
             End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),
         };
         state.retarget(object, goal, receptacle);
+        refresh_grid(&mut state, config);
         if let Some(nav) = config.subtask.navigation() {
             state.goal_field = navigate::goal_field(nav, &state.apartment, receptacle, goal);
         }
@@ -231,6 +232,19 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
         steps += reset_arm(&mut state, &mut progress, limit - steps)?;
     }
     Ok(EpisodeResult { episode_id: episode.episode_id, stages_completed: progress.completed(), stages: progress.names().count(), steps, outcomes })
+}
+
+/// Rebuilds the navigation grid with the doors as they stand now (skills open and close them),
+/// leaving out a door the coming skill itself moves, as the skill environments do.
+fn refresh_grid(state: &mut EnvState, config: &EnvConfig) {
+    let data = state.data();
+    let mut joints: std::collections::BTreeMap<String, f64> =
+        state.apartment.articulations.iter().zip(&state.grasp.handles).map(|(a, h)| (a.shape.joint.clone(), h.position(data))).collect();
+    if let (Some(_), Some(index)) = (config.subtask.articulated(), state.work_handle) {
+        joints.remove(&state.apartment.articulations[index].shape.joint);
+    }
+    state.apartment.open_doors(&joints);
+    state.grid = state.apartment.grid.clone();
 }
 
 /// One skill, driven by `oracle`, until its termination rule, its maximum steps or the task's
