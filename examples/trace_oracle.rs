@@ -1,39 +1,81 @@
+//! Traces one oracle episode step by step, for working on a skill's oracle:
+//!
+//! ```sh
+//! cargo run --release --example trace_oracle -- configs/skills/close_fridge_mobile.toml 16
+//! ```
+//!
+//! Each line: the step, the action (base linear and angular, gripper), the work articulation's
+//! joint, the end-effector's distance to its handle, the target's to its goal, the hand's to rest, what
+//! is held, the base pose, the collision force, the reward and any failure; every tenth step the
+//! base and hand in the door's frame and the target's position; contacts over 50 N by body.
+
 use std::path::Path;
+use std::process::ExitCode;
+
+use m3::mujoco::ObjKind;
 use m3::task::oracle::Oracle;
 use m3::task::{EnvConfig, RearrangeEnv};
-fn main() {
+use nalgebra::Point3;
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
-    let config = EnvConfig::from_file(Path::new(&args[1])).unwrap();
-    let seed: u64 = args[2].parse().unwrap();
-    let mut env = RearrangeEnv::new(config.clone()).unwrap();
-    env.reset(Some(seed)).unwrap();
+    let (Some(config), Some(seed)) = (args.get(1), args.get(2)) else {
+        return Err("usage: trace_oracle CONFIG SEED".into());
+    };
+    let config = EnvConfig::from_file(Path::new(config))?;
+    let mut env = RearrangeEnv::new(config.clone())?;
+    env.reset(Some(seed.parse()?))?;
     let mut oracle = Oracle::for_config(&config);
-    {
-        let s = env.state().unwrap();
-        println!("receptacle {} goal {:.3?} target {:.3?}", s.work_receptacle, s.goal.as_slice(), s.target_position().as_slice());
-    }
+    let s = env.state().expect("reset made a state");
+    println!("receptacle {} goal {:.3?} target {:.3?}", s.work_receptacle, s.goal.as_slice(), s.target_position().as_slice());
     loop {
-        let a = oracle.act(env.state().unwrap());
-        let r = env.step(&a).unwrap();
-        let s = env.state().unwrap();
-        let b = s.robot.base_pose(s.data()).unwrap();
-        println!("{:3} a=[{:+.2} {:+.2} g{:+.0}] q={:.3} eeh={:.3} eer={:.3} held={:?} base=({:.2},{:.2},{:.2}) f={:.0} r={:+.3} {:?}", s.steps, a[0], a.get(1).copied().unwrap_or(0.0), a.get(9).copied().unwrap_or(0.0), s.work_joint().unwrap_or(-1.0), s.ee_to_handle().min(s.target_to_goal()), s.ee_to_rest(), s.grasp.held(), b.x, b.y, b.yaw, s.force, r.reward, r.info.failure);
-        if let Some(h) = s.handle() {
-            if s.steps % 10 == 1 {
-                let door = s.data().body_pose(h.body).unwrap();
-                let bl = door.inverse_transform_point(&nalgebra::Point3::new(b.x, b.y, door.translation.z));
-                let el = door.inverse_transform_point(&nalgebra::Point3::from(s.ee_position()));
-                println!("      door frame: base ({:.2},{:.2}) ee ({:.2},{:.2},{:.2})", bl.x, bl.y, el.x, el.y, el.z);
+        let action = oracle.act(env.state().expect("a state"));
+        let result = env.step(&action)?;
+        let s = env.state().expect("a state");
+        let base = s.robot.base_pose(s.data())?;
+        let gripper = action.get(9).copied().unwrap_or(0.0);
+        println!(
+            "{:3} a=[{:+.2} {:+.2} g{gripper:+.0}] q={:.3} ee-handle={:.3} target-goal={:.3} ee-rest={:.3} held={:?} base=({:.2},{:.2},{:.2}) f={:.0} r={:+.3} {:?}",
+            s.steps,
+            action[0],
+            action.get(1).copied().unwrap_or(0.0),
+            s.work_joint().unwrap_or(-1.0),
+            s.ee_to_handle(),
+            s.target_to_goal(),
+            s.ee_to_rest(),
+            s.grasp.held(),
+            base.x,
+            base.y,
+            base.yaw,
+            s.force,
+            result.reward,
+            result.info.failure
+        );
+        if s.steps % 10 == 1 {
+            if let Some(door) = s.handle().and_then(|h| s.data().body_pose(h.body).ok()) {
+                let b = door.inverse_transform_point(&Point3::new(base.x, base.y, door.translation.z));
+                let e = door.inverse_transform_point(&Point3::from(s.ee_position()));
+                println!("      door frame: base ({:.2},{:.2}) hand ({:.2},{:.2},{:.2})", b.x, b.y, e.x, e.y, e.z);
             }
+            println!("      target {:.3?}", s.target_position().as_slice());
         }
-        for c in s.data().contacts() {
-            if c.force.norm() > 50.0 {
-                let m = &s.scene.model;
-                let n = |b| m.name(m3::mujoco::ObjKind::Body, b).unwrap_or("?").to_string();
-                println!("      contact {} - {} f={:.0} d={:.3} at {:.2?}", n(c.body1), n(c.body2), c.force.norm(), c.distance, c.position.as_slice());
-            }
+        for c in s.data().contacts().filter(|c| c.force.norm() > 50.0) {
+            let name = |b| s.scene.model.name(ObjKind::Body, b).unwrap_or("?").to_string();
+            println!("      contact {} - {} f={:.0} d={:.3} at {:.2?}", name(c.body1), name(c.body2), c.force.norm(), c.distance, c.position.as_slice());
         }
-        if s.steps % 10 == 0 { println!("      target {:.3?}", s.target_position().as_slice()); }
-        if r.terminated || r.truncated { println!("success {}", r.info.success); break; }
+        if result.terminated || result.truncated {
+            println!("success {}", result.info.success);
+            return Ok(());
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
