@@ -1,24 +1,55 @@
 //! The Navigate oracle: follow the goal's geodesic field (its region, or its one point) until
 //! the base stands inside it, turn to face the target, and stop, in the 20 discrete actions.
+//! A base the grid stops (against a corner it cannot cut) backs up turning for a few steps,
+//! then follows the field again.
 
 use super::{REVERSE_BEYOND, follow_field, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
 use crate::task::navigate::NavigateConfig;
 use crate::task::state::EnvState;
 
+/// After this many driving steps without moving, back up turning for so many steps.
+const STALLS: usize = 3;
+const ESCAPE_STEPS: usize = 6;
+
 #[derive(Debug, Clone)]
 pub struct NavigateOracle {
     config: NavigateConfig,
+    /// The base pose and the action at the last step, the driving steps in a row that moved
+    /// nothing, and the backing-up steps left.
+    last: Option<(crate::robot::BasePose, usize)>,
+    stalls: usize,
+    escape: usize,
 }
 
 impl NavigateOracle {
     pub fn new(config: NavigateConfig) -> NavigateOracle {
-        NavigateOracle { config }
+        NavigateOracle { config, last: None, stalls: 0, escape: 0 }
     }
 
     /// The discrete action for the current state.
     pub fn act(&mut self, s: &EnvState) -> usize {
-        let (Some(field), Ok(base)) = (&s.goal_field, s.robot.base_pose(s.data())) else { return NAV_STOP };
+        let Ok(base) = s.robot.base_pose(s.data()) else { return NAV_STOP };
+        if let Some((pose, action)) = self.last {
+            let drove = NAV_LINEAR[action / NAV_ANGULAR.len()] != 0.0;
+            let moved = (pose.x - base.x).hypot(pose.y - base.y) > 1e-4;
+            self.stalls = if drove && !moved { self.stalls + 1 } else { 0 };
+        }
+        if self.stalls >= STALLS {
+            (self.stalls, self.escape) = (0, ESCAPE_STEPS);
+        }
+        let action = if self.escape > 0 {
+            self.escape -= 1;
+            closest_action(-0.5, 1.0)
+        } else {
+            self.navigate(s, base)
+        };
+        self.last = Some((base, action));
+        action
+    }
+
+    fn navigate(&self, s: &EnvState, base: crate::robot::BasePose) -> usize {
+        let Some(field) = &s.goal_field else { return NAV_STOP };
         // Drive until well inside the goal: a cell of the region, or half the point goal's radius.
         let arrived = s.geodesic_to_goal() <= (self.config.success_distance / 2.0).min(0.05);
         if !arrived {
