@@ -18,12 +18,12 @@ fn state_of(episode: &Episode) -> EnvState {
     let apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).unwrap();
     let base = apartment.default_robot_start();
     let target = &episode.targets[0];
-    let index = episode.objects.iter().position(|o| o.name == target.object).unwrap();
+    let index = episode.object_index(&target.object).unwrap();
     EnvState::new(episode, apartment, base, index, Vector3::from(target.start), &target.start_receptacle.clone()).unwrap()
 }
 
 fn object_index(episode: &Episode, target: usize) -> usize {
-    episode.objects.iter().position(|o| o.name == episode.targets[target].object).unwrap()
+    episode.object_index(&episode.targets[target].object).unwrap()
 }
 
 /// Teleports object `index` to `at`, at rest.
@@ -35,8 +35,7 @@ fn put(state: &mut EnvState, index: usize, at: Vector3<f64>) {
 }
 
 fn container_handle(state: &EnvState, episode: &Episode, target: usize) -> usize {
-    let container = state.apartment.container_of(&episode.targets[target].start_receptacle).unwrap();
-    state.apartment.articulations.iter().position(|a| a.shape.name == container.shape.name).unwrap()
+    state.apartment.container_index(&episode.targets[target].start_receptacle).unwrap()
 }
 
 fn set_joint(state: &mut EnvState, handle: usize, q: f64) {

@@ -189,8 +189,8 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
     apartment.open_doors(&episode.articulations);
     let base = apartment.default_robot_start();
     let first = &episode.targets[0];
-    let index = |object: &str| episode.objects.iter().position(|o| o.name == object);
-    let target0 = index(&first.object).ok_or_else(|| TaskError::State(format!("episode {} has no object {}", episode.episode_id, first.object)))?;
+    let index = |object: &str| episode.object_index(object).ok_or_else(|| TaskError::State(format!("episode {} has no object {object}", episode.episode_id)));
+    let target0 = index(&first.object)?;
     let mut state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
     let mut progress = Progress::new(episode, &state.apartment)?;
     let limit = task_step_limit(episode.task);
@@ -204,7 +204,7 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
         }
         let config = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
         let target = &episode.targets[step.target];
-        let object = index(&target.object).ok_or_else(|| TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object)))?;
+        let object = index(&target.object)?;
         let (goal, receptacle) = match step.end {
             End::Start => (Vector3::from(target.start), target.start_receptacle.as_str()),
             End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),

@@ -124,18 +124,15 @@ impl Progress {
                 targets: episode.targets.len(),
             })?;
             let index = episode
-                .objects
-                .iter()
-                .position(|o| o.name == t.object)
+                .object_index(&t.object)
                 .ok_or_else(|| StageError::NoObject { episode: episode.episode_id, object: t.object.clone() })?;
             Ok((index, Vector3::from(t.goal), &t.start_receptacle))
         };
         let container = |target: usize, stage: &str, kind: ArticulationKind| -> Result<usize, StageError> {
             let (_, _, receptacle) = object(target, stage)?;
             apartment
-                .container_of(receptacle)
-                .filter(|c| c.shape.kind == kind)
-                .and_then(|c| apartment.articulations.iter().position(|a| a.shape.name == c.shape.name))
+                .container_index(receptacle)
+                .filter(|&i| apartment.articulations[i].shape.kind == kind)
                 .ok_or_else(|| StageError::NoContainer {
                     episode: episode.episode_id,
                     stage: stage.to_string(),

@@ -96,4 +96,9 @@ impl Episode {
     pub fn object(&self, name: &str) -> Option<&PlacedObject> {
         self.objects.iter().find(|o| o.name == name)
     }
+
+    /// Index of object `name` in `objects` (the order simulations bind them in).
+    pub fn object_index(&self, name: &str) -> Option<usize> {
+        self.objects.iter().position(|o| o.name == name)
+    }
 }

@@ -398,7 +398,13 @@ impl Apartment {
 
     /// The drawer or door that must be open to reach into receptacle `name`.
     pub fn container_of(&self, receptacle: &str) -> Option<&Articulation> {
-        self.articulation(self.receptacle(receptacle)?.shape.container.as_deref()?)
+        self.articulations.get(self.container_index(receptacle)?)
+    }
+
+    /// Index (into `articulations`) of the container of receptacle `name`.
+    pub fn container_index(&self, receptacle: &str) -> Option<usize> {
+        let name = self.receptacle(receptacle)?.shape.container.as_deref()?;
+        self.articulations.iter().position(|a| a.shape.name == name)
     }
 
     pub fn placement(&self, kind: FurnitureKind) -> Option<&Placement> {

@@ -320,7 +320,7 @@ impl RearrangeEnv {
                 continue;
             }
             let target = candidates[self.rng.random_range(0..candidates.len())];
-            let index = episode.objects.iter().position(|o| o.name == target.object).ok_or_else(|| {
+            let index = episode.object_index(&target.object).ok_or_else(|| {
                 TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
             })?;
             let (goal, receptacle) = if at_start {

@@ -148,10 +148,7 @@ impl EnvState {
         self.target = target;
         self.goal = goal;
         self.work_receptacle = work_receptacle.to_string();
-        self.work_handle = self
-            .apartment
-            .container_of(work_receptacle)
-            .and_then(|c| self.apartment.articulations.iter().position(|a| a.shape.name == c.shape.name));
+        self.work_handle = self.apartment.container_index(work_receptacle);
         self.goal_field = None;
         self.exempt_gripper = Vec::new();
         self.released_once = false;

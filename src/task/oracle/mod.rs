@@ -236,10 +236,14 @@ fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>)
     let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
     let turn = wrap_angle(travel - base.yaw);
     let linear = if turn.abs() < 0.2 { (distance * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 } } else { 0.0 };
-    // A drive step that moved nothing (the last command drove, the base stayed).
-    let moved = last.is_none_or(|l| (l.x - base.x).hypot(l.y - base.y) > 1e-4 || wrap_angle(l.yaw - base.yaw).abs() > 0.02);
-    plan.stalls = if moved { 0 } else { plan.stalls + 1 };
+    plan.stalls = if last.is_some_and(|l| stood_still(l, base, true)) { plan.stalls + 1 } else { 0 };
     Some((linear, (turn * 2.0).clamp(-1.0, 1.0)))
+}
+
+/// Whether the base stayed where it was from `last` to `now` (less than 0.1 mm), and, when
+/// `turns_count`, kept its heading too (within 0.02 rad): the grid refused the move.
+fn stood_still(last: BasePose, now: BasePose, turns_count: bool) -> bool {
+    (last.x - now.x).hypot(last.y - now.y) <= 1e-4 && (!turns_count || wrap_angle(last.yaw - now.yaw).abs() <= 0.02)
 }
 
 /// The normalized angular command that turns the base toward world heading `yaw`.

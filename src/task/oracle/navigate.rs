@@ -3,7 +3,7 @@
 //! A base the grid stops (against a corner it cannot cut) backs up turning for a few steps,
 //! then follows the field again.
 
-use super::{REVERSE_BEYOND, follow_field, turn_toward};
+use super::{REVERSE_BEYOND, follow_field, stood_still, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
 use crate::task::navigate::NavigateConfig;
 use crate::task::state::EnvState;
@@ -32,8 +32,7 @@ impl NavigateOracle {
         let Ok(base) = s.robot.base_pose(s.data()) else { return NAV_STOP };
         if let Some((pose, action)) = self.last {
             let drove = NAV_LINEAR[action / NAV_ANGULAR.len()] != 0.0;
-            let moved = (pose.x - base.x).hypot(pose.y - base.y) > 1e-4;
-            self.stalls = if drove && !moved { self.stalls + 1 } else { 0 };
+            self.stalls = if drove && stood_still(pose, base, false) { self.stalls + 1 } else { 0 };
         }
         if self.stalls >= STALLS {
             (self.stalls, self.escape) = (0, ESCAPE_STEPS);

@@ -12,7 +12,7 @@
 
 use nalgebra::Vector3;
 
-use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, toward_rest_pose};
+use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -155,7 +155,7 @@ impl PickPlaceOracle {
         let Ok(base) = s.robot.base_pose(data) else { return action };
         // A base the grid will not let through to the ring works from where it stands.
         let last = self.last_base.replace(base);
-        if last.is_some_and(|l| (l.x - base.x).hypot(l.y - base.y) < 1e-4 && wrap_angle(l.yaw - base.yaw).abs() < 0.02) {
+        if last.is_some_and(|l| stood_still(l, base, true)) {
             self.stalls += 1;
         } else {
             self.stalls = 0;
