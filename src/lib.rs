@@ -13,4 +13,5 @@ pub const PHYSICS_TIMESTEP: f64 = 1.0 / 120.0;
 pub mod scene;
 pub mod episode;
 pub mod task;
+pub mod rl;
 pub mod chain;
