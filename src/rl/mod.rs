@@ -1,11 +1,16 @@
 //! Learning the skills: the paper's actor-critic, PPO, rollouts, checkpoints and training logs.
 
+pub mod act;
 pub mod adam;
+pub mod checkpoint;
+pub mod config;
 pub mod distribution;
+pub mod log;
 pub mod network;
 pub mod ops;
 pub mod ppo;
 pub mod rollout;
+pub mod train;
 
 use std::path::PathBuf;
 

@@ -138,6 +138,19 @@ fn default_base_scale() -> f64 {
 }
 
 impl EnvConfig {
+    /// Navigation acts with 20 discrete actions; the other skills with 10 continuous values.
+    pub fn action_space(&self) -> ActionSpace {
+        if self.subtask.navigation().is_some() { ActionSpace::Discrete { n: NAV_ACTIONS } } else { ActionSpace::Continuous { dim: ACTION_DIM } }
+    }
+
+    /// Checks and scales a raw action for this environment's action space.
+    pub fn parse_action(&self, values: &[f32]) -> Result<Action, TaskError> {
+        match self.action_space() {
+            ActionSpace::Discrete { .. } => Action::from_discrete(values, self.base_scale),
+            ActionSpace::Continuous { .. } => Action::from_normalized(values, self.base_scale),
+        }
+    }
+
     pub fn from_file(path: &Path) -> Result<EnvConfig, TaskError> {
         let fail = |message: String| TaskError::Config { path: path.to_path_buf(), message };
         let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
@@ -204,9 +217,8 @@ impl RearrangeEnv {
         self.config.observation.space()
     }
 
-    /// Navigation acts with 20 discrete actions; the other skills with 10 continuous values.
     pub fn action_space(&self) -> ActionSpace {
-        if self.config.subtask.navigation().is_some() { ActionSpace::Discrete { n: NAV_ACTIONS } } else { ActionSpace::Continuous { dim: ACTION_DIM } }
+        self.config.action_space()
     }
 
     pub fn config(&self) -> &EnvConfig {
@@ -400,10 +412,7 @@ impl RearrangeEnv {
     /// Applies one action. A malformed action is an error and changes nothing, so the
     /// environment stays usable; stepping after the episode ended is an error too.
     pub fn step(&mut self, action: &[f32]) -> Result<StepResult, TaskError> {
-        let action = match self.action_space() {
-            ActionSpace::Discrete { .. } => Action::from_discrete(action, self.config.base_scale)?,
-            ActionSpace::Continuous { .. } => Action::from_normalized(action, self.config.base_scale)?,
-        };
+        let action = self.config.parse_action(action)?;
         if self.done {
             return Err(TaskError::State("no episode is running (it ended, or reset was never called): call reset".into()));
         }

@@ -39,6 +39,8 @@ struct Worker {
 pub struct VectorEnv {
     workers: Vec<Worker>,
     num_envs: usize,
+    /// To check every action before any environment moves.
+    config: EnvConfig,
 }
 
 fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
@@ -121,7 +123,7 @@ impl VectorEnv {
                 Ok(Worker { commands, replies, envs, handle: Some(handle) })
             })
             .collect::<Result<_, TaskError>>()?;
-        Ok(VectorEnv { workers, num_envs })
+        Ok(VectorEnv { workers, num_envs, config: config.clone() })
     }
 
     pub fn num_envs(&self) -> usize {
@@ -152,7 +154,7 @@ impl VectorEnv {
         }
         // Check every action first, so that a bad one moves no environment.
         for (i, action) in actions.iter().enumerate() {
-            super::action::Action::from_normalized(action, 1.0).map_err(|e| match e {
+            self.config.parse_action(action).map_err(|e| match e {
                 TaskError::InvalidAction(message) => TaskError::InvalidAction(format!("environment {i}: {message}")),
                 other => other,
             })?;

@@ -1,0 +1,80 @@
+//! Trains one skill with PPO: a skill config (the environment) and a training config (PPO,
+//! network, observations, budget), with logs, checkpoints and a final held-out evaluation.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use m3::rl::config::TrainConfig;
+use m3::rl::train::{TrainOptions, keep_freed_memory, train};
+use m3::task::EnvConfig;
+
+#[derive(Parser, Debug)]
+#[command(about = "Train a skill with PPO (the paper's actor-critic and hyperparameters by default)")]
+struct Args {
+    /// Skill config (TOML), e.g. configs/skills/pick_mobile.toml.
+    skill: PathBuf,
+    /// Training config: configs/train/paper.toml (100M steps, depth) or configs/train/cpu.toml
+    /// (laser + state, a few million steps, about an hour here).
+    #[arg(long, default_value = "configs/train/paper.toml")]
+    train: PathBuf,
+    /// Seed of the network, the sampling and the environments.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Replaces the config's total environment steps.
+    #[arg(long)]
+    total_steps: Option<u64>,
+    /// Replaces the config's number of parallel environments.
+    #[arg(long)]
+    num_envs: Option<usize>,
+    /// Output directory: checkpoint.safetensors, log.csv, TensorBoard events, summary.json.
+    #[arg(long, default_value = "out/train")]
+    out: PathBuf,
+    /// Continue from OUT/checkpoint.safetensors (same step count and learning-rate schedule).
+    #[arg(long)]
+    resume: bool,
+    /// Environment threads (default: every core).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+fn run(args: &Args) -> m3::cli::Outcome {
+    keep_freed_memory();
+    let skill = EnvConfig::from_file(&args.skill)?;
+    let mut config = TrainConfig::from_file(&args.train)?;
+    if let Some(steps) = args.total_steps {
+        config.total_steps = steps;
+    }
+    if let Some(envs) = args.num_envs {
+        config.ppo.num_envs = envs;
+    }
+    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let options = TrainOptions { skill_path: args.skill.clone(), skill, train: config, seed: args.seed, out: args.out.clone(), resume: args.resume, threads };
+    let bar = ProgressBar::new(options.train.total_steps);
+    bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
+    let summary = train(&options, |r| {
+        bar.set_length(r.total_steps);
+        bar.set_position(r.env_steps);
+        let eval = r.eval_success_rate.map_or(String::new(), |s| format!(", eval success {:.0}%", 100.0 * s));
+        bar.set_message(format!("{:.0} steps/s, return {:.2}, success {:.0}%{eval}", r.steps_per_second, r.mean_return, 100.0 * r.success_rate));
+    })?;
+    bar.finish_and_clear();
+    let e = &summary.final_evaluation;
+    Ok(format!(
+        "trained {} for {} steps ({} updates) in {:.0} s ({:.0} steps/s); held-out success {:.1}% over {} episodes (mean return {:.2}); written to {}",
+        summary.skill,
+        summary.env_steps,
+        summary.updates,
+        summary.seconds,
+        summary.steps_per_second,
+        100.0 * e.success_rate,
+        e.episodes,
+        e.mean_return,
+        args.out.display()
+    ))
+}
+
+fn main() -> ExitCode {
+    m3::cli::finish(run(&Args::parse()))
+}

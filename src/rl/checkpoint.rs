@@ -1,0 +1,171 @@
+//! Checkpoints: one safetensors file holding the network's weights, Adam's moments, and in its
+//! metadata everything a run needs to continue (step and update counts, the generator's state,
+//! the configs) and an evaluation needs to refuse a policy that does not fit its environment
+//! (the observation and action spaces). Written atomically, so a crash leaves the last one whole.
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use candle_core::{Device, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::RlError;
+use super::adam::Adam;
+use super::config::TrainConfig;
+use super::network::{ActorCritic, PolicyConfig};
+use crate::task::{ActionSpace, ObservationSpace};
+
+const FORMAT: u32 = 1;
+const METADATA_KEY: &str = "m3";
+
+/// The observation and action spaces, as a checkpoint records them.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Spaces {
+    /// (sensor, length) of the state parts, in order.
+    pub state: Vec<(String, usize)>,
+    /// (sensor, side) of the depth images.
+    pub depth: Vec<(String, usize)>,
+    /// "continuous 10" or "discrete 20".
+    pub action: String,
+}
+
+impl Spaces {
+    pub fn of(observation: &ObservationSpace, action: ActionSpace) -> Spaces {
+        let own = |parts: &[(&str, usize)]| parts.iter().map(|&(n, s)| (n.to_string(), s)).collect();
+        let action = match action {
+            ActionSpace::Continuous { dim } => format!("continuous {dim}"),
+            ActionSpace::Discrete { n } => format!("discrete {n}"),
+        };
+        Spaces { state: own(&observation.state), depth: own(&observation.depth), action }
+    }
+}
+
+/// Where a run stands.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub env_steps: u64,
+    pub updates: u64,
+    pub total_updates: u64,
+    pub adam_steps: u64,
+    /// The run's generator (sampling, minibatch order): seed (hex), stream, word position.
+    pub rng_seed: String,
+    pub rng_stream: u64,
+    pub rng_word_pos: String,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Metadata {
+    pub format: u32,
+    /// The skill config the policy was trained on, as given.
+    pub skill: String,
+    pub seed: u64,
+    pub spaces: Spaces,
+    pub policy: PolicyConfig,
+    pub train: TrainConfig,
+    pub progress: Progress,
+}
+
+pub fn rng_state(rng: &ChaCha8Rng) -> (String, u64, String) {
+    let seed: String = rng.get_seed().iter().map(|b| format!("{b:02x}")).collect();
+    (seed, rng.get_stream(), rng.get_word_pos().to_string())
+}
+
+impl Progress {
+    pub fn restore_rng(&self) -> Result<ChaCha8Rng, String> {
+        let bytes: Vec<u8> = (0..self.rng_seed.len())
+            .step_by(2)
+            .map(|i| self.rng_seed.get(i..i + 2).and_then(|h| u8::from_str_radix(h, 16).ok()).ok_or("a malformed generator seed"))
+            .collect::<Result<_, _>>()?;
+        let seed: [u8; 32] = bytes.try_into().map_err(|_| "a generator seed that is not 32 bytes")?;
+        let word_pos: u128 = self.rng_word_pos.parse().map_err(|_| "a malformed generator position")?;
+        let mut rng = ChaCha8Rng::from_seed(seed);
+        rng.set_stream(self.rng_stream);
+        rng.set_word_pos(word_pos);
+        Ok(rng)
+    }
+}
+
+/// Writes the policy, the optimizer and `metadata` to `path` atomically.
+pub fn save(path: &Path, policy: &ActorCritic, adam: &Adam, metadata: &Metadata) -> Result<(), RlError> {
+    let mut tensors: Vec<(String, Tensor)> = Vec::new();
+    for ((name, var), (m, v)) in policy.params.iter().zip(&adam.moments) {
+        tensors.push((format!("policy.{name}"), var.as_tensor().clone()));
+        tensors.push((format!("adam.m.{name}"), m.clone()));
+        tensors.push((format!("adam.v.{name}"), v.clone()));
+    }
+    let json = serde_json::to_string(metadata).map_err(|e| RlError::Checkpoint { path: path.to_path_buf(), message: e.to_string() })?;
+    let info = HashMap::from([(METADATA_KEY.to_string(), json)]);
+    let bytes = safetensors::serialize(tensors.iter().map(|(n, t)| (n.as_str(), t)), Some(info))
+        .map_err(|e| RlError::Checkpoint { path: path.to_path_buf(), message: e.to_string() })?;
+    crate::io::write_atomic(path, &bytes)?;
+    Ok(())
+}
+
+/// A checkpoint read back: its metadata and tensors, checked for readability only.
+pub struct Checkpoint {
+    pub metadata: Metadata,
+    tensors: HashMap<String, Tensor>,
+    path: std::path::PathBuf,
+}
+
+impl Checkpoint {
+    pub fn load(path: &Path) -> Result<Checkpoint, RlError> {
+        let fail = |message: String| RlError::Checkpoint { path: path.to_path_buf(), message };
+        let bytes = std::fs::read(path).map_err(|e| fail(e.to_string()))?;
+        let (_, header) = safetensors::SafeTensors::read_metadata(&bytes).map_err(|e| fail(format!("not a safetensors file ({e})")))?;
+        let json = header.metadata().as_ref().and_then(|m| m.get(METADATA_KEY)).ok_or_else(|| fail("no m3 metadata: not a checkpoint written by train-skill".into()))?;
+        let metadata: Metadata = serde_json::from_str(json).map_err(|e| fail(format!("unreadable metadata ({e})")))?;
+        if metadata.format != FORMAT {
+            return Err(fail(format!("format {} (this build reads format {FORMAT})", metadata.format)));
+        }
+        let tensors = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu).map_err(|e| fail(format!("unreadable tensors ({e})")))?;
+        Ok(Checkpoint { metadata, tensors, path: path.to_path_buf() })
+    }
+
+    fn fail(&self, message: String) -> RlError {
+        RlError::Checkpoint { path: self.path.clone(), message }
+    }
+
+    /// Refuses a checkpoint whose policy sees or does other than `spaces`.
+    pub fn check_spaces(&self, spaces: &Spaces) -> Result<(), RlError> {
+        if &self.metadata.spaces != spaces {
+            return Err(self.fail(format!(
+                "was trained for observations {:?} + depth {:?} and actions \"{}\", the environment has {:?} + depth {:?} and \"{}\"",
+                self.metadata.spaces.state, self.metadata.spaces.depth, self.metadata.spaces.action, spaces.state, spaces.depth, spaces.action
+            )));
+        }
+        Ok(())
+    }
+
+    fn tensor(&self, name: &str, like: &Tensor) -> Result<Tensor, RlError> {
+        let tensor = self.tensors.get(name).ok_or_else(|| self.fail(format!("has no tensor {name}")))?;
+        if tensor.dims() != like.dims() || tensor.dtype() != like.dtype() {
+            return Err(self.fail(format!("tensor {name} is {:?} {:?}, the network wants {:?} {:?}", tensor.dtype(), tensor.dims(), like.dtype(), like.dims())));
+        }
+        if tensor.flatten_all()?.to_vec1::<f32>()?.iter().any(|v| !v.is_finite()) {
+            return Err(self.fail(format!("tensor {name} holds values that are not finite")));
+        }
+        Ok(tensor.clone())
+    }
+
+    /// Loads the weights into `policy` (every tensor checked before any is set).
+    pub fn restore_policy(&self, policy: &ActorCritic) -> Result<(), RlError> {
+        let loaded = policy.params.iter().map(|(name, var)| self.tensor(&format!("policy.{name}"), var.as_tensor())).collect::<Result<Vec<_>, _>>()?;
+        for ((_, var), tensor) in policy.params.iter().zip(loaded) {
+            var.set(&tensor)?;
+        }
+        Ok(())
+    }
+
+    /// Adam's moments and step count, for `policy`'s parameters.
+    pub fn restore_adam(&self, policy: &ActorCritic) -> Result<Adam, RlError> {
+        let moments = policy
+            .params
+            .iter()
+            .map(|(name, var)| Ok((self.tensor(&format!("adam.m.{name}"), var.as_tensor())?, self.tensor(&format!("adam.v.{name}"), var.as_tensor())?)))
+            .collect::<Result<Vec<_>, RlError>>()?;
+        Ok(Adam { moments, steps: self.metadata.progress.adam_steps })
+    }
+}

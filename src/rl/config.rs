@@ -1,0 +1,155 @@
+//! The training config: everything `train-skill` varies besides the skill itself, the paper's
+//! values by default. `configs/train/paper.toml` is the paper's run; `configs/train/cpu.toml`
+//! the CPU-budget one (laser + state observations, a smaller network, a few million steps).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::RlError;
+use super::network::PolicyConfig;
+use super::ppo::PpoConfig;
+use crate::task::{EnvConfig, Sensor};
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Environment steps over the whole run (the paper: 100M).
+    #[serde(default = "default_total_steps")]
+    pub total_steps: u64,
+    /// Which episodes the starts are drawn from.
+    #[serde(default)]
+    pub episodes: EpisodeSource,
+    #[serde(default)]
+    pub observation: ObservationChoice,
+    #[serde(default)]
+    pub ppo: PpoConfig,
+    #[serde(default)]
+    pub policy: PolicyConfig,
+    #[serde(default)]
+    pub evaluation: EvaluationConfig,
+    /// Updates between checkpoints (the last update always writes one).
+    #[serde(default = "default_checkpoint_every")]
+    pub checkpoint_every: u64,
+}
+
+fn default_total_steps() -> u64 {
+    100_000_000
+}
+fn default_checkpoint_every() -> u64 {
+    10
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            total_steps: default_total_steps(),
+            episodes: EpisodeSource::default(),
+            observation: ObservationChoice::default(),
+            ppo: PpoConfig::default(),
+            policy: PolicyConfig::default(),
+            evaluation: EvaluationConfig::default(),
+            checkpoint_every: default_checkpoint_every(),
+        }
+    }
+}
+
+/// Skills train on the task's train split and are evaluated on the evaluation splits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EpisodeSource {
+    /// `train.jsonl.gz` beside the skill config's episode file (`generate-episodes --split train`).
+    #[default]
+    Train,
+    /// The skill config's own episode file.
+    Skill,
+}
+
+/// What the policy sees, relative to the skill config's sensors.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObservationChoice {
+    #[serde(default)]
+    pub depth: DepthChoice,
+    /// Replaces the skill's depth image side (e.g. 64 for lower-resolution depth).
+    pub depth_size: Option<usize>,
+    pub laser_beams: Option<usize>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DepthChoice {
+    /// The skill's depth cameras as they are.
+    #[default]
+    Keep,
+    /// The depth cameras replaced by the base laser scan (the CPU budget).
+    Laser,
+    /// No depth: state sensors only.
+    None,
+}
+
+/// Periodic evaluation on held-out initial states (seeds the training never draws).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EvaluationConfig {
+    /// Updates between evaluations; 0 evaluates only at the end.
+    pub every: u64,
+    pub episodes: usize,
+    /// Episodes of the final evaluation.
+    pub final_episodes: usize,
+}
+
+impl Default for EvaluationConfig {
+    fn default() -> Self {
+        EvaluationConfig { every: 20, episodes: 32, final_episodes: 100 }
+    }
+}
+
+impl TrainConfig {
+    pub fn from_file(path: &Path) -> Result<TrainConfig, RlError> {
+        let fail = |message: String| RlError::Config { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        let config: TrainConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        config.ppo.check().map_err(|e| fail(e.to_string()))?;
+        Ok(config)
+    }
+
+    /// The skill's environment as this run trains it: episodes and observations replaced as
+    /// the config says.
+    pub fn environment(&self, skill: &EnvConfig) -> Result<EnvConfig, RlError> {
+        let mut env = skill.clone();
+        if self.episodes == EpisodeSource::Train {
+            env.episodes = train_episodes(&skill.episodes);
+            if !env.episodes.exists() {
+                return Err(RlError::Training(format!(
+                    "the train split {} does not exist: generate it with `cargo run --release --bin generate-episodes -- --split train --task TASK`",
+                    env.episodes.display()
+                )));
+            }
+        }
+        let observation = &mut env.observation;
+        let is_depth = |s: &Sensor| matches!(s, Sensor::HeadDepth | Sensor::ArmDepth);
+        match self.observation.depth {
+            DepthChoice::Keep => {}
+            DepthChoice::None => observation.sensors.retain(|s| !is_depth(s)),
+            DepthChoice::Laser => {
+                let had_depth = observation.sensors.iter().any(is_depth);
+                observation.sensors.retain(|s| !is_depth(s));
+                if had_depth && !observation.sensors.contains(&Sensor::Laser) {
+                    observation.sensors.push(Sensor::Laser);
+                }
+            }
+        }
+        if let Some(size) = self.observation.depth_size {
+            observation.depth_size = size;
+        }
+        if let Some(beams) = self.observation.laser_beams {
+            observation.laser_beams = beams;
+        }
+        Ok(env)
+    }
+}
+
+fn train_episodes(evaluation: &Path) -> PathBuf {
+    evaluation.with_file_name("train.jsonl.gz")
+}

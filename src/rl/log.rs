@@ -1,0 +1,135 @@
+//! Training logs a person and a script can read: a CSV of every update's scalars, and the same
+//! scalars as TensorBoard event files (`tensorboard --logdir OUT`).
+//!
+//! TensorBoard's format is TFRecord framing around `Event` protocol buffers; the three messages
+//! it needs (Event, Summary, Summary.Value) are encoded here by hand rather than pulling in a
+//! protobuf code generator for them.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use super::RlError;
+
+/// The scalars logged per update, in CSV column order.
+pub const COLUMNS: [&str; 16] = [
+    "env_steps",
+    "update",
+    "wall_seconds",
+    "steps_per_second",
+    "learning_rate",
+    "episodes",
+    "mean_return",
+    "success_rate",
+    "mean_episode_length",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "approx_kl",
+    "clip_fraction",
+    "grad_norm",
+    "eval_success_rate",
+];
+
+pub struct TrainingLog {
+    csv: BufWriter<File>,
+    events: BufWriter<File>,
+    csv_path: PathBuf,
+}
+
+fn write_error(path: &Path) -> impl Fn(std::io::Error) -> RlError + '_ {
+    move |source| RlError::Io(crate::io::IoError::Write { path: path.to_path_buf(), source })
+}
+
+impl TrainingLog {
+    /// Opens `dir/log.csv` (appending when resuming, so one file holds the whole run) and a new
+    /// event file in `dir`.
+    pub fn open(dir: &Path, append: bool) -> Result<TrainingLog, RlError> {
+        std::fs::create_dir_all(dir).map_err(write_error(dir))?;
+        let csv_path = dir.join("log.csv");
+        let fresh = !append || !csv_path.exists();
+        let file = OpenOptions::new().create(true).write(true).append(!fresh).truncate(fresh).open(&csv_path).map_err(write_error(&csv_path))?;
+        let mut csv = BufWriter::new(file);
+        if fresh {
+            writeln!(csv, "{}", COLUMNS.join(",")).map_err(write_error(&csv_path))?;
+        }
+        let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
+        let events_path = dir.join(format!("events.out.tfevents.{}.m3.{}", now.as_secs(), std::process::id()));
+        let mut events = BufWriter::new(File::create(&events_path).map_err(write_error(&events_path))?);
+        events.write_all(&tf_record(&event(now.as_secs_f64(), 0, EventBody::FileVersion("brain.Event:2")))).map_err(write_error(&events_path))?;
+        Ok(TrainingLog { csv, events, csv_path })
+    }
+
+    /// One row: `values` in `COLUMNS` order (NaN where a value is missing, e.g. no evaluation
+    /// this update), as CSV and as TensorBoard scalars at step `values[0]`.
+    pub fn write(&mut self, values: &[f64; COLUMNS.len()]) -> Result<(), RlError> {
+        let row: Vec<String> = values.iter().map(|v| if v.is_nan() { String::new() } else { format!("{v}") }).collect();
+        writeln!(self.csv, "{}", row.join(",")).map_err(write_error(&self.csv_path))?;
+        self.csv.flush().map_err(write_error(&self.csv_path))?;
+        let step = values[0] as i64;
+        let wall = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default().as_secs_f64();
+        let scalars: Vec<(String, f32)> =
+            COLUMNS.iter().zip(values).skip(1).filter(|(_, v)| !v.is_nan()).map(|(name, &v)| (format!("train/{name}"), v as f32)).collect();
+        self.events.write_all(&tf_record(&event(wall, step, EventBody::Scalars(&scalars)))).map_err(write_error(&self.csv_path))?;
+        self.events.flush().map_err(write_error(&self.csv_path))
+    }
+}
+
+enum EventBody<'a> {
+    FileVersion(&'a str),
+    Scalars(&'a [(String, f32)]),
+}
+
+fn varint(mut value: u64, out: &mut Vec<u8>) {
+    while value >= 0x80 {
+        out.push((value as u8) | 0x80);
+        value >>= 7;
+    }
+    out.push(value as u8);
+}
+
+fn length_delimited(field: u8, bytes: &[u8], out: &mut Vec<u8>) {
+    out.push((field << 3) | 2);
+    varint(bytes.len() as u64, out);
+    out.extend_from_slice(bytes);
+}
+
+/// `Event { wall_time = 1 (double), step = 2 (int64), file_version = 3 | summary = 5 }`, with
+/// `Summary { value = 1 }` and `Summary.Value { tag = 1, simple_value = 2 (float) }`.
+fn event(wall_time: f64, step: i64, body: EventBody) -> Vec<u8> {
+    let mut out = vec![1 << 3 | 1];
+    out.extend_from_slice(&wall_time.to_le_bytes());
+    out.push(2 << 3);
+    varint(step as u64, &mut out);
+    match body {
+        EventBody::FileVersion(version) => length_delimited(3, version.as_bytes(), &mut out),
+        EventBody::Scalars(scalars) => {
+            let mut summary = Vec::new();
+            for (tag, value) in scalars {
+                let mut entry = Vec::new();
+                length_delimited(1, tag.as_bytes(), &mut entry);
+                entry.push(2 << 3 | 5);
+                entry.extend_from_slice(&value.to_le_bytes());
+                length_delimited(1, &entry, &mut summary);
+            }
+            length_delimited(5, &summary, &mut out);
+        }
+    }
+    out
+}
+
+fn masked_crc(bytes: &[u8]) -> u32 {
+    let crc = crc32c::crc32c(bytes);
+    crc.rotate_right(15).wrapping_add(0xa282_ead8)
+}
+
+/// TFRecord framing: length, its masked CRC-32C, the data, its masked CRC-32C.
+fn tf_record(data: &[u8]) -> Vec<u8> {
+    let length = (data.len() as u64).to_le_bytes();
+    let mut out = Vec::with_capacity(data.len() + 16);
+    out.extend_from_slice(&length);
+    out.extend_from_slice(&masked_crc(&length).to_le_bytes());
+    out.extend_from_slice(data);
+    out.extend_from_slice(&masked_crc(data).to_le_bytes());
+    out
+}
