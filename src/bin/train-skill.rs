@@ -34,6 +34,9 @@ struct Args {
     /// Continue from OUT/checkpoint.safetensors (same step count and learning-rate schedule).
     #[arg(long)]
     resume: bool,
+    /// Stop after this many updates (writing a checkpoint), to continue later with --resume.
+    #[arg(long)]
+    stop_after: Option<u64>,
     /// Environment threads (default: every core).
     #[arg(long)]
     threads: Option<usize>,
@@ -50,7 +53,7 @@ fn run(args: &Args) -> m3::cli::Outcome {
         config.ppo.num_envs = envs;
     }
     let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
-    let options = TrainOptions { skill_path: args.skill.clone(), skill, train: config, seed: args.seed, out: args.out.clone(), resume: args.resume, threads };
+    let options = TrainOptions { skill_path: args.skill.clone(), skill, train: config, seed: args.seed, out: args.out.clone(), resume: args.resume, threads, stop_after: args.stop_after };
     let bar = ProgressBar::new(options.train.total_steps);
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
     let summary = train(&options, |r| {
@@ -60,17 +63,17 @@ fn run(args: &Args) -> m3::cli::Outcome {
         bar.set_message(format!("{:.0} steps/s, return {:.2}, success {:.0}%{eval}", r.steps_per_second, r.mean_return, 100.0 * r.success_rate));
     })?;
     bar.finish_and_clear();
-    let e = &summary.final_evaluation;
+    let result = match &summary.final_evaluation {
+        Some(e) => format!("held-out success {:.1}% over {} episodes (mean return {:.2})", 100.0 * e.success_rate, e.episodes, e.mean_return),
+        None => "stopped before the end: continue with --resume".to_string(),
+    };
     Ok(format!(
-        "trained {} for {} steps ({} updates) in {:.0} s ({:.0} steps/s); held-out success {:.1}% over {} episodes (mean return {:.2}); written to {}",
+        "trained {} to {} steps ({} updates) in {:.0} s ({:.0} steps/s); {result}; written to {}",
         summary.skill,
         summary.env_steps,
         summary.updates,
         summary.seconds,
         summary.steps_per_second,
-        100.0 * e.success_rate,
-        e.episodes,
-        e.mean_return,
         args.out.display()
     ))
 }

@@ -31,6 +31,9 @@ pub struct TrainOptions {
     pub resume: bool,
     /// Environment threads.
     pub threads: usize,
+    /// Stop (with a checkpoint) after this many updates in this invocation, to resume later:
+    /// a job that must fit a cluster's time slots.
+    pub stop_after: Option<u64>,
 }
 
 /// What one update reports (to the progress bar and the logs).
@@ -63,7 +66,8 @@ pub struct TrainSummary {
     pub updates: u64,
     pub seconds: f64,
     pub steps_per_second: f64,
-    pub final_evaluation: Evaluation,
+    /// On the held-out starts, once the run has reached its total steps.
+    pub final_evaluation: Option<Evaluation>,
 }
 
 /// glibc returns freed memory to the kernel eagerly, and zeroing the pages it maps again cost
@@ -188,7 +192,8 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         checkpoint::save(&path, policy, adam, &metadata)
     };
 
-    while updates < total_updates {
+    let last_update = options.stop_after.map_or(total_updates, |n| total_updates.min(updates + n));
+    while updates < last_update {
         let update_started = Instant::now();
         rollout.clear();
         rollout.initial_hidden = acting.hidden.clone();
@@ -268,13 +273,18 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         };
         log.write(&log_row(&update_report, started.elapsed().as_secs_f64(), learning_rate, per(finished_length as f64)))?;
         report(&update_report);
-        if updates % config.checkpoint_every.max(1) == 0 || updates == total_updates {
+        if updates % config.checkpoint_every.max(1) == 0 || updates == last_update {
             save(&policy, &adam, &rng, env_steps, updates)?;
         }
     }
     drop(vector);
 
-    let final_evaluation = evaluate(&policy, &env, config.evaluation.final_episodes, options.seed, options.threads)?;
+    // A run stopped early is evaluated when it finishes.
+    let final_evaluation = if updates == total_updates {
+        Some(evaluate(&policy, &env, config.evaluation.final_episodes, options.seed, options.threads)?)
+    } else {
+        None
+    };
     let seconds = started.elapsed().as_secs_f64();
     let summary = TrainSummary {
         skill: options.skill_path.display().to_string(),

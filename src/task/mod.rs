@@ -15,6 +15,7 @@ pub mod observation;
 pub mod oracle;
 pub mod pick;
 pub mod place;
+pub mod reach;
 pub mod state;
 pub mod subtask;
 pub mod vector;

@@ -8,6 +8,7 @@ use super::articulated::{self, Articulated, ArticulatedConfig, ArticulatedParams
 use super::navigate::{self, NavigateConfig, Towards};
 use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
+use super::reach::{self, ReachConfig};
 use super::state::{Distances, EnvState, StepEvents};
 
 #[derive(Debug, Clone, Deserialize)]
@@ -20,6 +21,8 @@ pub enum SubtaskConfig {
     OpenFridge(ArticulatedConfig),
     CloseFridge(ArticulatedConfig),
     Navigate(NavigateConfig),
+    /// Not a paper skill: Pick's approach alone (see `reach.rs`).
+    Reach(ReachConfig),
 }
 
 /// What one step earned and whether it ended the subtask.
@@ -36,6 +39,7 @@ impl SubtaskConfig {
             SubtaskConfig::Pick(_) => "pick",
             SubtaskConfig::Place(_) => "place",
             SubtaskConfig::Navigate(_) => "navigate",
+            SubtaskConfig::Reach(_) => "reach",
             other => other.articulated().map_or("?", |(skill, _)| skill.name()),
         }
     }
@@ -99,6 +103,7 @@ impl SubtaskConfig {
                 success: navigate::success(c, s, events),
                 failure: navigate::failure(c, s, events),
             },
+            SubtaskConfig::Reach(c) => Judgement { reward: reach::reward(c, before, s), success: reach::success(c, s), failure: reach::failure(c, s) },
             other => {
                 let (skill, config) = other.articulated().expect("the other subtasks are Open/Close");
                 let p = ArticulatedParams::of(skill, config);

@@ -44,7 +44,8 @@ impl Oracle {
     pub fn for_config(config: &EnvConfig) -> Oracle {
         let mobile = config.base_scale > 0.0;
         match &config.subtask {
-            SubtaskConfig::Pick(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, mobile)),
+            // Reach is Pick's approach: the Pick oracle succeeds at it on the way to its grasp.
+            SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, mobile)),
             SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, mobile)),
             SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone())),
             other => {

@@ -1,0 +1,177 @@
+//! PPO's pieces on real environments: value targets, checkpoints, resuming, determinism, bad
+//! files, and a small control problem that PPO must learn within a fixed budget.
+
+use std::path::{Path, PathBuf};
+
+use m3::rl::checkpoint::Checkpoint;
+use m3::rl::config::{EpisodeSource, TrainConfig};
+use m3::rl::rollout::{Rollout, RolloutShape, StepEnd};
+use m3::rl::train::{TrainOptions, build_policy, checkpoint_path, evaluate, train};
+use m3::task::EnvConfig;
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m3-rl-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Reach with state observations, on the committed evaluation episodes.
+fn reach() -> EnvConfig {
+    EnvConfig::from_file(Path::new("configs/skills/reach_stationary.toml")).unwrap()
+}
+
+/// A run small enough for a test: `envs` × `steps` per update, a GRU of 32.
+fn small_config(envs: usize, steps: usize, updates: u64) -> TrainConfig {
+    let mut config = TrainConfig { episodes: EpisodeSource::Skill, checkpoint_every: 1, ..TrainConfig::default() };
+    config.ppo.num_envs = envs;
+    config.ppo.steps = steps;
+    config.total_steps = (envs * steps) as u64 * updates;
+    config.policy.hidden = 32;
+    config.evaluation.every = 0;
+    config.evaluation.final_episodes = 4;
+    config
+}
+
+fn options(config: TrainConfig, out: &Path, seed: u64) -> TrainOptions {
+    TrainOptions { skill_path: "configs/skills/reach_stationary.toml".into(), skill: reach(), train: config, seed, out: out.to_path_buf(), resume: false, threads: 2, stop_after: None }
+}
+
+fn one_env_rollout(ends: [StepEnd; 3]) -> Rollout {
+    let shape = RolloutShape { steps: 3, envs: 1, state_dim: 1, depth_len: 0, depth_side: 0, depth_sensors: 0, action_width: 1, action_len: 1, hidden: 1 };
+    let mut rollout = Rollout::new(shape);
+    rollout.rewards = vec![1.0, 1.0, 1.0];
+    rollout.values = vec![0.5, 0.5, 0.5];
+    rollout.bootstrap_values = vec![0.0, 2.0, 0.0];
+    rollout.ends = ends.to_vec();
+    rollout.last_values = vec![0.25];
+    rollout
+}
+
+#[test]
+fn terminated_and_truncated_steps_get_different_value_targets() {
+    let (gamma, lambda) = (0.9, 0.8);
+    let (_, terminated) = one_env_rollout([StepEnd::Running, StepEnd::Terminated, StepEnd::Running]).advantages(gamma, lambda);
+    let (_, truncated) = one_env_rollout([StepEnd::Running, StepEnd::Truncated, StepEnd::Running]).advantages(gamma, lambda);
+    // Step 1 ends the episode: its target is its reward, plus γ·V(final observation) when the
+    // time limit cut it.
+    assert!((terminated[1] - 1.0).abs() < 1e-6, "{terminated:?}");
+    assert!((truncated[1] - (1.0 + 0.9 * 2.0)).abs() < 1e-6, "{truncated:?}");
+    // Step 2 starts a new episode and bootstraps from the value after the rollout.
+    assert!((terminated[2] - (1.0 + 0.9 * 0.25)).abs() < 1e-6);
+    assert_eq!(terminated[2], truncated[2]);
+    // Step 0 sees through step 1 with GAE: δ0 = 1 + 0.9·0.5 − 0.5, then γλ·A1.
+    let a1_terminated = 1.0 - 0.5;
+    assert!((terminated[0] - (0.5 + (1.0 + 0.45 - 0.5) + 0.72 * a1_terminated)).abs() < 1e-5, "{terminated:?}");
+}
+
+#[test]
+fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
+    let out = scratch("resume");
+    let config = small_config(4, 8, 4);
+    // Two updates, stopped; then resumed to the end.
+    let mut first = options(config.clone(), &out, 7);
+    first.stop_after = Some(2);
+    let stopped = train(&first, |_| {}).unwrap();
+    assert_eq!((stopped.updates, stopped.env_steps), (2, 64));
+    assert!(stopped.final_evaluation.is_none());
+
+    let checkpoint = Checkpoint::load(&checkpoint_path(&out)).unwrap();
+    assert_eq!(checkpoint.metadata.progress.updates, 2);
+    let env = config.environment(&reach()).unwrap();
+    let restored = build_policy(&env, &config, 99).unwrap();
+    checkpoint.restore_policy(&restored).unwrap();
+    let adam = checkpoint.restore_adam(&restored).unwrap();
+    assert_eq!(adam.steps, 2 * 2 * 2, "2 updates × 2 epochs × 2 minibatches");
+    // Saved again and read back, every value is the same bit for bit.
+    let again = out.join("again.safetensors");
+    m3::rl::checkpoint::save(&again, &restored, &adam, &checkpoint.metadata).unwrap();
+    let reread = Checkpoint::load(&again).unwrap();
+    let other = build_policy(&env, &config, 5).unwrap();
+    reread.restore_policy(&other).unwrap();
+    for ((name, a), (_, b)) in restored.params.iter().zip(other.params.iter()) {
+        let (a, b) = (a.flatten_all().unwrap().to_vec1::<f32>().unwrap(), b.flatten_all().unwrap().to_vec1::<f32>().unwrap());
+        assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()), "{name} changed in the round trip");
+    }
+    assert_eq!(reread.metadata, checkpoint.metadata);
+    let mut rng = checkpoint.metadata.progress.restore_rng().unwrap();
+    let mut rng2 = reread.metadata.progress.restore_rng().unwrap();
+    assert_eq!(rand::RngExt::random::<u64>(&mut rng), rand::RngExt::random::<u64>(&mut rng2));
+
+    let mut second = options(config, &out, 7);
+    second.resume = true;
+    let finished = train(&second, |_| {}).unwrap();
+    assert_eq!((finished.updates, finished.env_steps), (4, 128));
+    assert!(finished.final_evaluation.is_some());
+    // One log for the whole run: steps 32..128, the learning rate decaying linearly over the
+    // four updates across the interruption.
+    let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = log.lines().skip(1).map(|l| l.split(',').take(5).map(|v| v.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), vec![32.0, 64.0, 96.0, 128.0]);
+    let rates: Vec<f64> = rows.iter().map(|r| r[4]).collect();
+    for (u, rate) in rates.iter().enumerate() {
+        assert!((rate - 3e-4 * (1.0 - u as f64 / 4.0)).abs() < 1e-12, "{rates:?}");
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn the_same_seed_gives_the_same_training_run() {
+    let columns_that_are_not_timings = |out: &Path| -> Vec<String> {
+        let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
+        log.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| ![2, 3].contains(i)).map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",")).collect()
+    };
+    let (a, b) = (scratch("same-a"), scratch("same-b"));
+    train(&options(small_config(4, 8, 2), &a, 3), |_| {}).unwrap();
+    train(&options(small_config(4, 8, 2), &b, 3), |_| {}).unwrap();
+    assert_eq!(columns_that_are_not_timings(&a), columns_that_are_not_timings(&b));
+    let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b));
+}
+
+#[test]
+fn corrupt_or_mismatched_checkpoints_are_one_line_errors() {
+    let out = scratch("corrupt");
+    std::fs::create_dir_all(&out).unwrap();
+    let path = checkpoint_path(&out);
+    std::fs::write(&path, b"not a checkpoint at all").unwrap();
+    let message = Checkpoint::load(&path).err().unwrap().to_string();
+    assert!(message.contains("not a safetensors file") && !message.contains('\n'), "{message}");
+
+    // A real checkpoint cut short.
+    train(&options(small_config(2, 4, 1), &out, 1), |_| {}).unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(Checkpoint::load(&path).is_err());
+
+    // A whole one, but for a policy of another size.
+    std::fs::write(&path, &bytes).unwrap();
+    let mut bigger = small_config(2, 4, 1);
+    bigger.policy.hidden = 48;
+    let env = bigger.environment(&reach()).unwrap();
+    let policy = build_policy(&env, &bigger, 0).unwrap();
+    let message = Checkpoint::load(&path).unwrap().restore_policy(&policy).err().unwrap().to_string();
+    assert!(message.contains("the network wants"), "{message}");
+    let mut resume = options(bigger, &out, 1);
+    resume.resume = true;
+    assert!(train(&resume, |_| {}).err().unwrap().to_string().contains("other network sizes"));
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// PPO on Reach with state observations: from about a fifth of held-out starts, an untrained
+/// policy's random reaching, to at least half after 32k steps (measured: ~60–75%).
+#[test]
+fn ppo_learns_to_reach_within_a_fixed_budget() {
+    let out = scratch("learn");
+    let mut config = small_config(16, 32, 64);
+    config.ppo.epochs = 4;
+    config.ppo.minibatches = 4;
+    config.ppo.learning_rate = 1e-3;
+    config.policy.hidden = 64;
+    config.evaluation.final_episodes = 48;
+    let env = config.environment(&reach()).unwrap();
+    let untrained = evaluate(&build_policy(&env, &config, 0).unwrap(), &env, 48, 0, 2).unwrap();
+    let summary = train(&options(config, &out, 0), |_| {}).unwrap();
+    let trained = summary.final_evaluation.unwrap();
+    assert!(trained.success_rate >= 0.5, "PPO reached {:.0}% (untrained {:.0}%)", 100.0 * trained.success_rate, 100.0 * untrained.success_rate);
+    assert!(trained.success_rate >= untrained.success_rate + 0.2, "trained {:.2} vs untrained {:.2}", trained.success_rate, untrained.success_rate);
+    let _ = std::fs::remove_dir_all(&out);
+}
