@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod io;
+pub mod plot;
 pub mod mujoco;
 pub mod robot;
 

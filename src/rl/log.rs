@@ -133,3 +133,39 @@ fn tf_record(data: &[u8]) -> Vec<u8> {
     out.extend_from_slice(&masked_crc(data).to_le_bytes());
     out
 }
+
+/// Draws `dir/log.csv` as `dir/learning_curve.png`: the success rate of the episodes each
+/// update finished, smoothed over 10 updates, and of the held-out evaluations, against steps.
+pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> {
+    let csv_path = dir.join("log.csv");
+    let text = std::fs::read_to_string(&csv_path).map_err(|e| RlError::Training(format!("cannot read {}: {e}", csv_path.display())))?;
+    let column = |name: &str| COLUMNS.iter().position(|c| *c == name).expect("a logged column");
+    let (steps, success, eval) = (column("env_steps"), column("success_rate"), column("eval_success_rate"));
+    let mut training = Vec::new();
+    let mut held_out = Vec::new();
+    for line in text.lines().skip(1) {
+        let values: Vec<&str> = line.split(',').collect();
+        let value = |i: usize| values.get(i).and_then(|v| v.parse::<f64>().ok());
+        let Some(x) = value(steps) else { continue };
+        if let Some(y) = value(success) {
+            training.push((x, y));
+        }
+        if let Some(y) = value(eval) {
+            held_out.push((x, y));
+        }
+    }
+    let smoothed: Vec<(f64, f64)> = (0..training.len())
+        .map(|i| {
+            let window = &training[i.saturating_sub(9)..=i];
+            (training[i].0, window.iter().map(|p| p.1).sum::<f64>() / window.len() as f64)
+        })
+        .collect();
+    let path = dir.join("learning_curve.png");
+    let chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None };
+    let series = [
+        crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: smoothed },
+        crate::plot::Series { name: "held-out starts".into(), points: held_out },
+    ];
+    crate::plot::line_chart(&path, &chart, &series)?;
+    Ok(path)
+}

@@ -297,6 +297,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     };
     let json = serde_json::to_string_pretty(&summary).map_err(|e| RlError::Training(e.to_string()))?;
     crate::io::write_atomic(&options.out.join("summary.json"), json.as_bytes())?;
+    super::log::plot_learning_curve(&options.out, &format!("{} (seed {})", options.skill_path.display(), options.seed))?;
     Ok(summary)
 }
 
