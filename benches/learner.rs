@@ -48,20 +48,22 @@ fn ops_beside_stock(rng: &mut ChaCha8Rng) {
     let images = random_tensor(&[batch, 128, 128, 2], rng);
     let w1 = Var::from_tensor(&random_tensor(&[8 * 8 * 2, 32], rng)).unwrap();
     let w2 = Var::from_tensor(&random_tensor(&[4 * 4 * 32, 64], rng)).unwrap();
+    let (b1, b2) = (Var::from_tensor(&random_tensor(&[32], rng)).unwrap(), Var::from_tensor(&random_tensor(&[64], rng)).unwrap());
     let ours = || {
-        let x = conv2d(&images, w1.as_tensor(), 8, 4).unwrap().relu().unwrap();
-        conv2d(&x, w2.as_tensor(), 4, 2).unwrap().sum_all().unwrap().backward().unwrap();
+        let x = conv2d(&images, w1.as_tensor(), b1.as_tensor(), 8, 4, true).unwrap();
+        conv2d(&x, w2.as_tensor(), b2.as_tensor(), 4, 2, true).unwrap().sum_all().unwrap().backward().unwrap();
     };
     let nchw = images.permute((0, 3, 1, 2)).unwrap().contiguous().unwrap();
     let stock = || {
         let k1 = w1.as_tensor().reshape((8, 8, 2, 32)).unwrap().permute((3, 2, 0, 1)).unwrap().contiguous().unwrap();
         let k2 = w2.as_tensor().reshape((4, 4, 32, 64)).unwrap().permute((3, 2, 0, 1)).unwrap().contiguous().unwrap();
-        let x = nchw.conv2d(&k1, 0, 4, 1, 1).unwrap().relu().unwrap();
-        x.conv2d(&k2, 0, 2, 1, 1).unwrap().sum_all().unwrap().backward().unwrap();
+        let x = nchw.conv2d(&k1, 0, 4, 1, 1).unwrap().broadcast_add(&b1.as_tensor().reshape((32, 1, 1)).unwrap()).unwrap().relu().unwrap();
+        let y = x.conv2d(&k2, 0, 2, 1, 1).unwrap().broadcast_add(&b2.as_tensor().reshape((64, 1, 1)).unwrap()).unwrap().relu().unwrap();
+        y.sum_all().unwrap().backward().unwrap();
     };
     let ours_s = median((0..3).map(|_| time(ours).0).collect());
     let stock_s = median((0..3).map(|_| time(stock).0).collect());
-    println!("conv 8×8/4 + 4×4/2 on {batch} images of 128²×2, forward + backward: ours {:.3} s, stock candle {:.3} s ({:.1}× faster)", ours_s, stock_s, stock_s / ours_s);
+    println!("conv 8×8/4 + 4×4/2 (bias, ReLU) on {batch} images of 128²×2, forward + backward: ours {:.3} s, stock candle {:.3} s ({:.1}× faster)", ours_s, stock_s, stock_s / ours_s);
 
     let (time_steps, sequences, hidden) = (64, 32, 512);
     let inputs = Var::from_tensor(&random_tensor(&[time_steps, sequences, 3 * hidden], rng)).unwrap();
@@ -203,19 +205,28 @@ fn whole_training(name: &str, skill: &EnvConfig, mut config: TrainConfig, update
     println!("{name}: whole training {:.0} environment steps/s (median of {} updates: {:?})", median(rates.clone()), rates.len(), rates.iter().map(|r| r.round()).collect::<Vec<_>>());
 }
 
+/// `cargo bench --bench learner [ops] [learner] [training]`: the named parts, or all.
 fn main() {
     keep_freed_memory();
+    let parts: Vec<String> = std::env::args().skip(1).filter(|a| ["ops", "learner", "training"].contains(&a.as_str())).collect();
+    let wants = |part: &str| parts.is_empty() || parts.iter().any(|p| p == part);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    ops_beside_stock(&mut rng);
+    if wants("ops") {
+        ops_beside_stock(&mut rng);
+    }
     let skill = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
     let mut paper = TrainConfig::from_file(Path::new("configs/train/paper.toml")).unwrap();
     paper.episodes = EpisodeSource::Skill;
     let mut cpu = TrainConfig::from_file(Path::new("configs/train/cpu.toml")).unwrap();
     cpu.episodes = EpisodeSource::Skill;
-    learner("paper depth policy (configs/train/paper.toml)", &skill, &paper, 3);
-    learner("CPU-budget policy (configs/train/cpu.toml)", &skill, &cpu, 5);
-    whole_training("CPU-budget Pick (laser + state, 32 envs × 128)", &skill, cpu, 4);
-    let mut depth = paper;
-    depth.ppo.num_envs = 16;
-    whole_training("paper depth Pick (16 envs × 128, two 128² depth images)", &skill, depth, 2);
+    if wants("learner") {
+        learner("paper depth policy (configs/train/paper.toml)", &skill, &paper, 3);
+        learner("CPU-budget policy (configs/train/cpu.toml)", &skill, &cpu, 5);
+    }
+    if wants("training") {
+        whole_training("CPU-budget Pick (laser + state, 32 envs × 128)", &skill, cpu, 4);
+        let mut depth = paper;
+        depth.ppo.num_envs = 16;
+        whole_training("paper depth Pick (16 envs × 128, two 128² depth images)", &skill, depth, 2);
+    }
 }

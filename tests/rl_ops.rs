@@ -25,19 +25,23 @@ fn max_difference(a: &Tensor, b: &Tensor) -> f32 {
 
 #[test]
 fn conv2d_matches_stock_candle_in_values_and_gradients() {
-    for &(batch, side, channels, kernel, stride, out_channels) in &[(2, 12, 3, 4, 2, 5), (3, 9, 2, 3, 1, 4), (1, 17, 1, 8, 4, 6)] {
+    for &(batch, side, channels, kernel, stride, out_channels, relu) in &[(2, 12, 3, 4, 2, 5, true), (3, 9, 2, 3, 1, 4, false), (70, 17, 1, 8, 4, 6, true)] {
         let input = Var::from_tensor(&random(&[batch, side, side, channels], 1)).unwrap();
         let weight = Var::from_tensor(&random(&[kernel * kernel * channels, out_channels], 2)).unwrap();
-        let ours = conv2d(input.as_tensor(), weight.as_tensor(), kernel, stride).unwrap();
-        // Stock candle: NCHW input, (out, in, kh, kw) kernel.
+        let bias = Var::from_tensor(&random(&[out_channels], 3)).unwrap();
+        let ours = conv2d(input.as_tensor(), weight.as_tensor(), bias.as_tensor(), kernel, stride, relu).unwrap();
+        // Stock candle: NCHW input, (out, in, kh, kw) kernel, then the bias and the ReLU.
         let stock_kernel = weight.as_tensor().reshape((kernel, kernel, channels, out_channels)).unwrap().permute((3, 2, 0, 1)).unwrap();
-        let stock = input.as_tensor().permute((0, 3, 1, 2)).unwrap().conv2d(&stock_kernel, 0, stride, 1, 1).unwrap().permute((0, 2, 3, 1)).unwrap();
+        let mut stock = input.as_tensor().permute((0, 3, 1, 2)).unwrap().conv2d(&stock_kernel, 0, stride, 1, 1).unwrap().permute((0, 2, 3, 1)).unwrap().broadcast_add(bias.as_tensor()).unwrap();
+        if relu {
+            stock = stock.relu().unwrap();
+        }
         assert!(max_difference(&ours, &stock) < 1e-4, "conv2d values differ");
 
-        let probe = random(ours.dims(), 3);
+        let probe = random(ours.dims(), 4);
         let ours_grads = (&ours * &probe).unwrap().sum_all().unwrap().backward().unwrap();
         let stock_grads = (&stock * &probe).unwrap().sum_all().unwrap().backward().unwrap();
-        for (var, what) in [(&input, "input"), (&weight, "weight")] {
+        for (var, what) in [(&input, "input"), (&weight, "weight"), (&bias, "bias")] {
             let (a, b) = (ours_grads.get(var.as_tensor()).unwrap(), stock_grads.get(var.as_tensor()).unwrap());
             assert!(max_difference(a, b) < 1e-4, "conv2d {what} gradients differ by {}", max_difference(a, b));
         }
@@ -45,19 +49,21 @@ fn conv2d_matches_stock_candle_in_values_and_gradients() {
 }
 
 #[test]
-fn conv2d_on_a_constant_image_gives_only_the_weight_gradient() {
+fn conv2d_on_a_constant_image_gives_only_the_weight_gradients() {
     let input = random(&[2, 10, 10, 2], 4);
     let weight = Var::from_tensor(&random(&[3 * 3 * 2, 4], 5)).unwrap();
-    let grads = conv2d(&input, weight.as_tensor(), 3, 1).unwrap().sum_all().unwrap().backward().unwrap();
+    let bias = Var::from_tensor(&random(&[4], 6)).unwrap();
+    let grads = conv2d(&input, weight.as_tensor(), bias.as_tensor(), 3, 1, true).unwrap().sum_all().unwrap().backward().unwrap();
     assert!(grads.get(&input).is_none());
-    assert!(grads.get(weight.as_tensor()).is_some());
+    assert!(grads.get(weight.as_tensor()).is_some() && grads.get(bias.as_tensor()).is_some());
 }
 
 #[test]
 fn conv2d_rejects_mismatched_shapes_with_an_error() {
     let input = random(&[1, 10, 10, 2], 6);
     let weight = random(&[3 * 3 * 3, 4], 7);
-    let message = conv2d(&input, &weight, 3, 1).unwrap_err().to_string();
+    let bias = random(&[4], 8);
+    let message = conv2d(&input, &weight, &bias, 3, 1, true).unwrap_err().to_string();
     assert!(message.contains("needs 18"), "{message}");
 }
 

@@ -31,8 +31,11 @@ impl Adam {
         let correction2 = 1.0 - BETA2.powi(self.steps as i32);
         for ((_, var), (m, v)) in params.iter().zip(&mut self.moments) {
             let Some(grad) = grads.get(var.as_tensor()) else { continue };
-            *m = ((&*m * BETA1)? + (grad * (1.0 - BETA1))?)?;
-            *v = ((&*v * BETA2)? + (grad.sqr()? * (1.0 - BETA2))?)?;
+            // A gradient computed from the parameters carries their graph: detached, the
+            // moments do not chain every update's graph to the next (memory grew without end).
+            let grad = grad.detach();
+            *m = ((&*m * BETA1)? + (&grad * (1.0 - BETA1))?)?.detach();
+            *v = ((&*v * BETA2)? + (grad.sqr()? * (1.0 - BETA2))?)?.detach();
             let m_hat = (&*m / correction1)?;
             let v_hat = (&*v / correction2)?;
             let update = (m_hat / (v_hat.sqrt()? + EPSILON)?)?;

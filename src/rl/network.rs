@@ -142,8 +142,9 @@ impl Cnn {
     /// (n, side, side, channels) → (n, visual features).
     fn forward(&self, images: &Tensor) -> Result<Tensor> {
         let mut x = images.clone();
-        for (weight, bias, kernel, stride) in &self.layers {
-            x = ops::conv2d(&x, weight, *kernel, *stride)?.broadcast_add(bias)?.relu()?;
+        for (i, (weight, bias, kernel, stride)) in self.layers.iter().enumerate() {
+            // SimpleCNN: a ReLU after the first two convolutions, none after the third.
+            x = ops::conv2d(&x, weight, bias, *kernel, *stride, i + 1 < self.layers.len())?;
         }
         let n = x.dim(0)?;
         self.head.forward(&x.reshape((n, ()))?)?.relu()

@@ -13,12 +13,25 @@
 //!
 //! Both are checked against stock candle's values and gradients in `tests/rl_ops.rs`.
 
-use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Result, Shape, Storage, Tensor, bail};
+use candle_core::{CpuStorage, CustomOp3, Layout, Result, Shape, Storage, Tensor, bail};
+use rayon::prelude::*;
 
 /// `c (m×n) = a (m×k) · b (k×n)`, all row-major, `a` or `b` read as stored transposed where
-/// asked; added to `c` when `accumulate`, else written over it.
+/// asked; added to `c` when `accumulate`, else written over it. Large products use every core.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn matmul(m: usize, k: usize, n: usize, a: &[f32], a_transposed: bool, b: &[f32], b_transposed: bool, c: &mut [f32], accumulate: bool) {
+    let parallelism = if m * n * k >= 1 << 18 { gemm::Parallelism::Rayon(0) } else { gemm::Parallelism::None };
+    gemm_with(m, k, n, a, a_transposed, b, b_transposed, c, accumulate, parallelism);
+}
+
+/// `matmul` on the calling thread (inside work already spread over the cores).
+#[allow(clippy::too_many_arguments)]
+fn gemm_serial(m: usize, k: usize, n: usize, a: &[f32], a_transposed: bool, b: &[f32], b_transposed: bool, c: &mut [f32], accumulate: bool) {
+    gemm_with(m, k, n, a, a_transposed, b, b_transposed, c, accumulate, gemm::Parallelism::None);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn gemm_with(m: usize, k: usize, n: usize, a: &[f32], a_transposed: bool, b: &[f32], b_transposed: bool, c: &mut [f32], accumulate: bool, parallelism: gemm::Parallelism) {
     assert!(a.len() >= m * k && b.len() >= k * n && c.len() >= m * n, "matmul operands too small");
     if m == 0 || n == 0 {
         return;
@@ -31,59 +44,43 @@ pub(crate) fn matmul(m: usize, k: usize, n: usize, a: &[f32], a_transposed: bool
     }
     let (a_rs, a_cs) = if a_transposed { (1, m as isize) } else { (k as isize, 1) };
     let (b_rs, b_cs) = if b_transposed { (1, k as isize) } else { (n as isize, 1) };
-    let parallelism = if m * n * k >= 1 << 18 { gemm::Parallelism::Rayon(0) } else { gemm::Parallelism::None };
     // SAFETY: the strides above address exactly the m×k, k×n and m×n elements checked by the
     // assertion, and `c` does not alias `a` or `b` (it is borrowed mutably).
     unsafe {
-        gemm::gemm(
-            m,
-            n,
-            k,
-            c.as_mut_ptr(),
-            1,
-            n as isize,
-            accumulate,
-            a.as_ptr(),
-            a_cs,
-            a_rs,
-            b.as_ptr(),
-            b_cs,
-            b_rs,
-            1.0,
-            1.0,
-            false,
-            false,
-            false,
-            parallelism,
-        );
+        gemm::gemm(m, n, k, c.as_mut_ptr(), 1, n as isize, accumulate, a.as_ptr(), a_cs, a_rs, b.as_ptr(), b_cs, b_rs, 1.0, 1.0, false, false, false, parallelism);
     }
 }
 
-/// The f32 values of a CPU tensor, in row-major order.
-fn values_of(storage: &CpuStorage, layout: &Layout) -> Result<Vec<f32>> {
+/// The f32 values of a CPU storage, in row-major order.
+fn slice_of<'a>(storage: &'a CpuStorage, layout: &Layout) -> Result<&'a [f32]> {
     match layout.contiguous_offsets() {
-        Some((start, end)) => Ok(storage.as_slice::<f32>()?[start..end].to_vec()),
+        Some((start, end)) => Ok(&storage.as_slice::<f32>()?[start..end]),
         None => bail!("custom op on a non-contiguous tensor"),
     }
 }
 
-fn tensor_values(tensor: &Tensor) -> Result<Vec<f32>> {
+/// Runs `f` on a CPU tensor's values without copying them (a minibatch's images are 0.5 GB).
+fn with_values<R>(tensor: &Tensor, f: impl FnOnce(&[f32]) -> Result<R>) -> Result<R> {
     let tensor = tensor.contiguous()?;
     let (storage, layout) = tensor.storage_and_layout();
     match &*storage {
-        Storage::Cpu(cpu) => values_of(cpu, layout),
+        Storage::Cpu(cpu) => f(slice_of(cpu, layout)?),
         _ => bail!("the custom ops run on the CPU device"),
     }
 }
 
-/// A convolution without padding on channels-last images.
+/// A convolution without padding on channels-last images, with its bias and (optionally) the
+/// ReLU that follows it fused in: each saves a pass over the layer's whole output, forward and
+/// backward, which on the first layer is 31²·32 values per image.
 #[derive(Debug, Clone, Copy)]
 struct Conv2d {
     kernel: usize,
     stride: usize,
+    relu: bool,
 }
 
-/// Images per im2col chunk: the columns of 64 first-layer images of 128² take 31 MB.
+/// Images per chunk: chunks run in parallel, each one thread's im2col and gemm; the columns of
+/// 64 first-layer images of 128² take 31 MB.
 const CONV_CHUNK: usize = 64;
 
 struct ConvShape {
@@ -103,14 +100,23 @@ impl ConvShape {
     fn pixels_out(&self) -> usize {
         self.out_height * self.out_width
     }
+    fn image_len(&self) -> usize {
+        self.height * self.width * self.channels
+    }
+    fn out_len(&self) -> usize {
+        self.pixels_out() * self.out_channels
+    }
 }
 
 impl Conv2d {
-    fn shape(&self, input: &[usize], weight: &[usize]) -> Result<ConvShape> {
+    fn shape(&self, input: &[usize], weight: &[usize], bias: &[usize]) -> Result<ConvShape> {
         let &[batch, height, width, channels] = input else { bail!("conv2d input must be (batch, height, width, channels), is {input:?}") };
         let &[patch, out_channels] = weight else { bail!("conv2d weight must be (kernel·kernel·channels, out channels), is {weight:?}") };
         if patch != self.kernel * self.kernel * channels {
             bail!("conv2d weight has {patch} rows, a {0}×{0} kernel on {channels} channels needs {1}", self.kernel, self.kernel * self.kernel * channels);
+        }
+        if bias != [out_channels] {
+            bail!("conv2d bias is {bias:?}, the weight has {out_channels} out channels");
         }
         if height < self.kernel || width < self.kernel {
             bail!("conv2d input {height}×{width} is smaller than its {0}×{0} kernel", self.kernel);
@@ -126,13 +132,12 @@ impl Conv2d {
         })
     }
 
-    /// The patches of `images` (one chunk, channels-last) as rows: (pixel out, (ky, kx, c)).
-    fn im2col(&self, s: &ConvShape, images: &[f32], count: usize, columns: &mut Vec<f32>) {
-        let patch = s.patch(self.kernel);
+    /// The patches of `images` (a chunk, channels-last) as rows: (pixel out, (ky, kx, c)).
+    fn im2col(&self, s: &ConvShape, images: &[f32], columns: &mut Vec<f32>) {
         let row_len = self.kernel * s.channels;
         columns.clear();
-        columns.reserve(count * s.pixels_out() * patch);
-        for image in images.chunks_exact(s.height * s.width * s.channels).take(count) {
+        columns.reserve(images.len() / s.image_len() * s.pixels_out() * s.patch(self.kernel));
+        for image in images.chunks_exact(s.image_len()) {
             for oy in 0..s.out_height {
                 for ox in 0..s.out_width {
                     for ky in 0..self.kernel {
@@ -148,7 +153,7 @@ impl Conv2d {
     fn col2im(&self, s: &ConvShape, columns: &[f32], images: &mut [f32]) {
         let row_len = self.kernel * s.channels;
         let mut rows = columns.chunks_exact(row_len);
-        for image in images.chunks_exact_mut(s.height * s.width * s.channels) {
+        for image in images.chunks_exact_mut(s.image_len()) {
             for oy in 0..s.out_height {
                 for ox in 0..s.out_width {
                     for ky in 0..self.kernel {
@@ -164,65 +169,103 @@ impl Conv2d {
     }
 }
 
-impl CustomOp2 for Conv2d {
+impl CustomOp3 for Conv2d {
     fn name(&self) -> &'static str {
         "conv2d-nhwc"
     }
 
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        let s = self.shape(l1.dims(), l2.dims())?;
-        let images = values_of(s1, l1)?;
-        let weight = values_of(s2, l2)?;
-        let (patch, pixels) = (s.patch(self.kernel), s.pixels_out());
-        let image_len = s.height * s.width * s.channels;
-        let mut out = vec![0.0f32; s.batch * pixels * s.out_channels];
-        let mut columns = Vec::new();
-        for (chunk, out_chunk) in images.chunks(CONV_CHUNK * image_len).zip(out.chunks_mut(CONV_CHUNK * pixels * s.out_channels)) {
-            let count = chunk.len() / image_len;
-            self.im2col(&s, chunk, count, &mut columns);
-            matmul(count * pixels, patch, s.out_channels, &columns, false, &weight, false, out_chunk, false);
-        }
-        let shape = Shape::from((s.batch, s.out_height, s.out_width, s.out_channels));
-        Ok((CpuStorage::F32(out), shape))
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout, s3: &CpuStorage, l3: &Layout) -> Result<(CpuStorage, Shape)> {
+        let s = self.shape(l1.dims(), l2.dims(), l3.dims())?;
+        let (images, weight, bias) = (slice_of(s1, l1)?, slice_of(s2, l2)?, slice_of(s3, l3)?);
+        let mut out = vec![0.0f32; s.batch * s.out_len()];
+        // One column buffer per thread, reused chunk after chunk (fresh 31 MB buffers would
+        // each cost the kernel a page-zeroing pass).
+        images.par_chunks(CONV_CHUNK * s.image_len()).zip(out.par_chunks_mut(CONV_CHUNK * s.out_len())).for_each_init(Vec::new, |columns, (chunk, out_chunk)| {
+            self.im2col(&s, chunk, columns);
+            for row in out_chunk.chunks_exact_mut(s.out_channels) {
+                row.copy_from_slice(bias);
+            }
+            let rows = out_chunk.len() / s.out_channels;
+            gemm_serial(rows, s.patch(self.kernel), s.out_channels, columns, false, weight, false, out_chunk, true);
+            if self.relu {
+                for v in out_chunk.iter_mut() {
+                    *v = v.max(0.0);
+                }
+            }
+        });
+        Ok((CpuStorage::F32(out), Shape::from((s.batch, s.out_height, s.out_width, s.out_channels))))
     }
 
-    fn bwd(&self, input: &Tensor, weight: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
-        let s = self.shape(input.dims(), weight.dims())?;
-        let images = tensor_values(input)?;
-        let weights = tensor_values(weight)?;
-        let grad_out = tensor_values(grad)?;
-        let (patch, pixels) = (s.patch(self.kernel), s.pixels_out());
-        let image_len = s.height * s.width * s.channels;
-        let grad_len = pixels * s.out_channels;
+    fn bwd(&self, input: &Tensor, weight: &Tensor, bias: &Tensor, res: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let s = self.shape(input.dims(), weight.dims(), bias.dims())?;
         let want_input = input.track_op();
-        let mut grad_weight = vec![0.0f32; patch * s.out_channels];
-        let mut grad_images = if want_input { vec![0.0f32; images.len()] } else { Vec::new() };
-        let mut columns = Vec::new();
-        for (c, (chunk, grad_chunk)) in images.chunks(CONV_CHUNK * image_len).zip(grad_out.chunks(CONV_CHUNK * grad_len)).enumerate() {
-            let count = chunk.len() / image_len;
-            self.im2col(&s, chunk, count, &mut columns);
-            matmul(patch, count * pixels, s.out_channels, &columns, true, grad_chunk, false, &mut grad_weight, true);
-            if want_input {
-                columns.resize(count * pixels * patch, 0.0);
-                matmul(count * pixels, s.out_channels, patch, grad_chunk, false, &weights, true, &mut columns, false);
-                let start = c * CONV_CHUNK * image_len;
-                self.col2im(&s, &columns, &mut grad_images[start..start + count * image_len]);
-            }
-        }
-        let grad_weight = Tensor::from_vec(grad_weight, weight.dims(), weight.device())?;
-        let grad_input = if want_input { Some(Tensor::from_vec(grad_images, input.dims(), input.device())?) } else { None };
-        Ok((grad_input, Some(grad_weight)))
+        let (grad_input, grad_weight, grad_bias) = with_values(input, |images| {
+            with_values(weight, |weights| with_values(grad, |grad_out| with_values(res, |outputs| Ok(self.backward(&s, images, weights, grad_out, outputs, want_input)))))
+        })?;
+        let device = input.device();
+        let grad_input = if want_input { Some(Tensor::from_vec(grad_input, input.dims(), device)?) } else { None };
+        Ok((grad_input, Some(Tensor::from_vec(grad_weight, weight.dims(), device)?), Some(Tensor::from_vec(grad_bias, bias.dims(), device)?)))
     }
 }
 
-/// A convolution without padding: `input` (batch, height, width, channels), `weight`
-/// (kernel·kernel·channels, out channels) with rows in (ky, kx, channel) order; gives
-/// (batch, out height, out width, out channels).
-pub fn conv2d(input: &Tensor, weight: &Tensor, kernel: usize, stride: usize) -> Result<Tensor> {
+impl Conv2d {
+    /// The gradients of the input (empty unless `want_input`), the weight and the bias, chunk
+    /// by chunk in parallel, through the ReLU where there is one (`outputs` > 0).
+    fn backward(&self, s: &ConvShape, images: &[f32], weights: &[f32], grad_out: &[f32], outputs: &[f32], want_input: bool) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let patch = s.patch(self.kernel);
+        let parts: Vec<(Vec<f32>, Vec<f32>, Vec<f32>)> = images
+            .par_chunks(CONV_CHUNK * s.image_len())
+            .zip(grad_out.par_chunks(CONV_CHUNK * s.out_len()).zip(outputs.par_chunks(CONV_CHUNK * s.out_len())))
+            .map_init(
+                || (Vec::new(), Vec::new()),
+                |(columns, masked), (chunk, (grad_chunk, out_chunk))| {
+                let grad_chunk = if self.relu {
+                    masked.clear();
+                    masked.extend(grad_chunk.iter().zip(out_chunk).map(|(g, y)| if *y > 0.0 { *g } else { 0.0 }));
+                    &masked[..]
+                } else {
+                    grad_chunk
+                };
+                let rows = grad_chunk.len() / s.out_channels;
+                self.im2col(s, chunk, columns);
+                let mut grad_weight = vec![0.0f32; patch * s.out_channels];
+                gemm_serial(patch, rows, s.out_channels, columns, true, grad_chunk, false, &mut grad_weight, false);
+                let mut grad_bias = vec![0.0f32; s.out_channels];
+                for row in grad_chunk.chunks_exact(s.out_channels) {
+                    for (b, g) in grad_bias.iter_mut().zip(row) {
+                        *b += g;
+                    }
+                }
+                let mut grad_images = Vec::new();
+                if want_input {
+                    gemm_serial(rows, s.out_channels, patch, grad_chunk, false, weights, true, columns, false);
+                    grad_images = vec![0.0f32; chunk.len()];
+                    self.col2im(s, columns, &mut grad_images);
+                }
+                (grad_weight, grad_bias, grad_images)
+            },
+            )
+            .collect();
+        let mut grad_weight = vec![0.0f32; patch * s.out_channels];
+        let mut grad_bias = vec![0.0f32; s.out_channels];
+        let mut grad_images = Vec::with_capacity(if want_input { images.len() } else { 0 });
+        for (w, b, x) in parts {
+            grad_weight.iter_mut().zip(w).for_each(|(a, v)| *a += v);
+            grad_bias.iter_mut().zip(b).for_each(|(a, v)| *a += v);
+            grad_images.extend(x);
+        }
+        (grad_images, grad_weight, grad_bias)
+    }
+}
+
+/// A convolution without padding, plus bias, then ReLU where `relu`: `input` (batch, height,
+/// width, channels), `weight` (kernel·kernel·channels, out channels) with rows in (ky, kx,
+/// channel) order, `bias` (out channels,); gives (batch, out height, out width, out channels).
+pub fn conv2d(input: &Tensor, weight: &Tensor, bias: &Tensor, kernel: usize, stride: usize, relu: bool) -> Result<Tensor> {
     if kernel == 0 || stride == 0 {
         bail!("conv2d kernel {kernel} and stride {stride} must be positive");
     }
-    input.contiguous()?.apply_op2(&weight.contiguous()?, Conv2d { kernel, stride })
+    input.contiguous()?.apply_op3(&weight.contiguous()?, &bias.contiguous()?, Conv2d { kernel, stride, relu })
 }
 
 /// A GRU unrolled over a whole sequence. Gates in PyTorch's order (reset, update, new):
@@ -232,6 +275,8 @@ pub fn conv2d(input: &Tensor, weight: &Tensor, kernel: usize, stride: usize) -> 
 struct GruSequence {
     /// (time, batch) masks, row-major.
     masks: Vec<f32>,
+    /// What the forward pass computed for the backward one (a third of the GRU's work).
+    trace: std::sync::Mutex<Option<GruTrace>>,
 }
 
 struct GruShape {
@@ -327,15 +372,25 @@ impl CustomOp3 for GruSequence {
 
     fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout, s3: &CpuStorage, l3: &Layout) -> Result<(CpuStorage, Shape)> {
         let s = self.shape(l1.dims(), l2.dims(), l3.dims())?;
-        let trace = self.run(&s, &values_of(s1, l1)?, &values_of(s2, l2)?, &values_of(s3, l3)?);
-        Ok((CpuStorage::F32(trace.outputs), Shape::from((s.time, s.batch, s.hidden))))
+        let mut trace = self.run(&s, slice_of(s1, l1)?, slice_of(s2, l2)?, slice_of(s3, l3)?);
+        let outputs = std::mem::take(&mut trace.outputs);
+        *self.trace.lock().unwrap_or_else(|poisoned| poisoned.into_inner()) = Some(trace);
+        Ok((CpuStorage::F32(outputs), Shape::from((s.time, s.batch, s.hidden))))
     }
 
     fn bwd(&self, inputs: &Tensor, initial: &Tensor, weight: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
         let s = self.shape(inputs.dims(), initial.dims(), weight.dims())?;
-        let weights = tensor_values(weight)?;
-        let trace = self.run(&s, &tensor_values(inputs)?, &tensor_values(initial)?, &weights);
-        let grad_out = tensor_values(grad)?;
+        with_values(weight, |weights| with_values(grad, |grad_out| self.backward(&s, inputs, initial, weights, grad_out)))
+    }
+}
+
+impl GruSequence {
+    fn backward(&self, s: &GruShape, inputs: &Tensor, initial: &Tensor, weights: &[f32], grad_out: &[f32]) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let cached = self.trace.lock().unwrap_or_else(|poisoned| poisoned.into_inner()).take();
+        let trace = match cached {
+            Some(trace) => trace,
+            None => with_values(inputs, |x| with_values(initial, |h0| Ok(self.run(s, x, h0, weights))))?,
+        };
         let (b, h) = (s.batch, s.hidden);
         let recurrent = &weights[..h * 3 * h];
         let steps = s.time * b;
@@ -399,6 +454,6 @@ impl CustomOp3 for GruSequence {
 /// recurrent weights with the recurrent bias as its last row, `masks` (time·batch, row-major) 0
 /// where an episode starts. Gives every step's hidden state, (time, batch, hidden).
 pub fn gru_sequence(inputs: &Tensor, initial: &Tensor, weight: &Tensor, masks: Vec<f32>) -> Result<Tensor> {
-    inputs.contiguous()?.apply_op3(&initial.contiguous()?, &weight.contiguous()?, GruSequence { masks })
+    inputs.contiguous()?.apply_op3(&initial.contiguous()?, &weight.contiguous()?, GruSequence { masks, trace: std::sync::Mutex::new(None) })
 }
 
