@@ -1,6 +1,6 @@
-//! The chaining runner with the oracle method: every plan step runs or hands over, completion
-//! is counted in order, the same episode gives the same result, bad method configs are clear
-//! errors.
+//! The chaining runner with the oracle method and with a trained skill: every plan step runs or
+//! hands over, completion is counted in order, the same episode gives the same result, bad
+//! method configs and mismatched checkpoints are clear errors.
 
 use std::path::Path;
 
@@ -28,12 +28,64 @@ fn a_bad_method_config_is_a_one_line_error() {
     let good = std::fs::read_to_string("configs/methods/oracle.toml").unwrap();
     let swapped = dir.join("swapped.toml");
     std::fs::write(&swapped, good.replace("pick = \"configs/skills/pick_mobile.toml\"", "pick = \"configs/skills/place_mobile.toml\"")).unwrap();
-    let text = Method::from_file(&swapped).unwrap_err().to_string();
+    let text = Method::from_file(&swapped).err().unwrap().to_string();
     assert_eq!(text, format!("method config {}: configs/skills/place_mobile.toml is a place skill, where a pick skill belongs", swapped.display()));
     let missing = dir.join("missing.toml");
     std::fs::write(&missing, good.replace("configs/skills/navigate_region.toml", "configs/skills/nowhere.toml")).unwrap();
-    let text = Method::from_file(&missing).unwrap_err().to_string();
+    let text = Method::from_file(&missing).err().unwrap().to_string();
     assert!(text.starts_with("env config configs/skills/nowhere.toml: "), "{text}");
     assert!(!text.contains('\n'));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A one-update checkpoint of `skill` with the CPU budget's observation choice (laser + state).
+fn tiny_checkpoint(skill: &str, out: &Path) -> std::path::PathBuf {
+    use m3::rl::config::{DepthChoice, EpisodeSource, TrainConfig};
+    let mut train = TrainConfig { episodes: EpisodeSource::Skill, ..TrainConfig::default() };
+    train.observation.depth = DepthChoice::Laser;
+    train.observation.laser_beams = Some(8);
+    train.ppo.num_envs = 2;
+    train.ppo.steps = 4;
+    train.total_steps = 8;
+    train.policy.hidden = 16;
+    train.evaluation.every = 0;
+    train.evaluation.final_episodes = 1;
+    let options = m3::rl::train::TrainOptions {
+        skill_path: skill.into(),
+        skill: m3::task::EnvConfig::from_file(Path::new(skill)).unwrap(),
+        train,
+        seed: 0,
+        out: out.to_path_buf(),
+        resume: false,
+        threads: 2,
+        stop_after: None,
+    };
+    m3::rl::train::train(&options, |_| {}).unwrap();
+    m3::rl::train::checkpoint_path(out)
+}
+
+#[test]
+fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_one() {
+    let dir = std::env::temp_dir().join(format!("m3-learned-{}", std::process::id()));
+    let pick = tiny_checkpoint("configs/skills/pick_mobile.toml", &dir.join("pick"));
+    let good = std::fs::read_to_string("configs/methods/oracle.toml").unwrap();
+    let learned = dir.join("learned.toml");
+    std::fs::write(&learned, format!("{good}\n[checkpoints]\npick = \"{}\"\n", pick.display())).unwrap();
+    let method = Method::from_file(&learned).unwrap();
+    let episode = read_episodes(Path::new("episodes/tidy_house/cross_configuration.jsonl.gz")).unwrap().remove(0);
+    let result = run_episode(&episode, &method).unwrap();
+    assert_eq!(result.outcomes.len(), 20, "TidyHouse: five objects × navigate, pick, navigate, place");
+    assert_eq!(run_episode(&episode, &method).unwrap(), result, "a trained skill acts deterministically");
+
+    // A checkpoint of another skill's observations, named for Pick, is refused before anything runs.
+    let reach = tiny_checkpoint("configs/skills/reach_stationary.toml", &dir.join("reach"));
+    let wrong = dir.join("wrong.toml");
+    std::fs::write(&wrong, format!("{good}\n[checkpoints]\npick = \"{}\"\n", reach.display())).unwrap();
+    let text = Method::from_file(&wrong).err().unwrap().to_string();
+    assert!(text.contains("was trained for observations") && !text.contains('\n'), "{text}");
+    let missing = dir.join("missing.toml");
+    std::fs::write(&missing, format!("{good}\n[checkpoints]\nplace = \"{}\"\n", dir.join("none.safetensors").display())).unwrap();
+    let text = Method::from_file(&missing).err().unwrap().to_string();
+    assert!(text.starts_with("checkpoint ") && text.contains("none.safetensors"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

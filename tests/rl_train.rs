@@ -36,6 +36,22 @@ fn options(config: TrainConfig, out: &Path, seed: u64) -> TrainOptions {
     TrainOptions { skill_path: "configs/skills/reach_stationary.toml".into(), skill: reach(), train: config, seed, out: out.to_path_buf(), resume: false, threads: 2, stop_after: None }
 }
 
+/// Counts the TFRecord records of an event file, checking each length and data CRC.
+fn tf_records(bytes: &[u8]) -> usize {
+    let masked = |data: &[u8]| crc32c::crc32c(data).rotate_right(15).wrapping_add(0xa282_ead8);
+    let (mut at, mut count) = (0, 0);
+    while at < bytes.len() {
+        let length_bytes = &bytes[at..at + 8];
+        let length = u64::from_le_bytes(length_bytes.try_into().unwrap()) as usize;
+        assert_eq!(u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap()), masked(length_bytes));
+        let data = &bytes[at + 12..at + 12 + length];
+        assert_eq!(u32::from_le_bytes(bytes[at + 12 + length..at + 16 + length].try_into().unwrap()), masked(data));
+        at += 16 + length;
+        count += 1;
+    }
+    count
+}
+
 fn one_env_rollout(ends: [StepEnd; 3]) -> Rollout {
     let shape = RolloutShape { steps: 3, envs: 1, state_dim: 1, depth_len: 0, depth_side: 0, depth_sensors: 0, action_width: 1, action_len: 1, hidden: 1 };
     let mut rollout = Rollout::new(shape);
@@ -111,6 +127,18 @@ fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
     for (u, rate) in rates.iter().enumerate() {
         assert!((rate - 3e-4 * (1.0 - u as f64 / 4.0)).abs() < 1e-12, "{rates:?}");
     }
+    // The learning curve is a real PNG, and each run's TensorBoard file holds its file-version
+    // record and one record per update, every one with valid CRC-32C framing.
+    let curve = image::open(out.join("learning_curve.png")).unwrap();
+    assert_eq!((curve.width(), curve.height()), (800, 500));
+    let mut records = 0;
+    for entry in std::fs::read_dir(&out).unwrap() {
+        let path = entry.unwrap().path();
+        if path.file_name().unwrap().to_string_lossy().starts_with("events.out.tfevents.") {
+            records += tf_records(&std::fs::read(&path).unwrap());
+        }
+    }
+    assert_eq!(records, 2 + 4, "two file-version records and four updates");
     let _ = std::fs::remove_dir_all(&out);
 }
 

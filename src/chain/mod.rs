@@ -1,10 +1,9 @@
 //! Skill chaining (the paper's Section 3.3 and its "Evaluation" appendix): the task plans as
 //! data, and the stage goals that progressive evaluation counts.
 //!
-//! Built so far: the plans, the stages with their predicates, method configs and the runner
-//! that executes a plan skill by skill (the oracle method). Learned methods (after the PPO
-//! issue), evaluation seeds, the JSON/plot/video reports and `evaluate-task`'s full interface
-//! are still to come.
+//! Built so far: the plans, the stages with their predicates, method configs (each skill its
+//! trained checkpoint or its oracle) and the runner that executes a plan skill by skill.
+//! Evaluation seeds, videos and `evaluate-task`'s full interface are still to come.
 
 pub mod plan;
 pub mod runner;

@@ -8,6 +8,9 @@
 //! - Open and Close when the end-effector is within 15 cm of rest after having been 30 cm away;
 //! - Navigate when it calls stop;
 //! - every skill also at its maximum steps, and the whole task at its own limit.
+//!
+//! A skill is driven by its trained policy where the method names a checkpoint for it (acting
+//! on the observations it was trained with, its most likely action), else by its oracle.
 
 use std::path::{Path, PathBuf};
 
@@ -17,10 +20,16 @@ use serde::Deserialize;
 use super::plan::{Container, End, PlanStep, Skill, plan};
 use super::stages::{Progress, StageError};
 use crate::episode::{Episode, Task};
+use crate::mujoco::Renderer;
+use crate::rl::RlError;
+use crate::rl::act::Acting;
+use crate::rl::checkpoint::{Checkpoint, Spaces};
+use crate::rl::network::ActorCritic;
 use crate::scene::Apartment;
 use crate::task::action::Action;
 use crate::task::oracle::Oracle;
 use crate::task::state::EnvState;
+use crate::task::observation::ObservationConfig;
 use crate::task::{EnvConfig, GripperMask, TaskError, navigate};
 
 /// Within this distance of rest (m) the manipulation skills may end.
@@ -49,14 +58,10 @@ pub enum ChainError {
     Task(#[from] TaskError),
     #[error(transparent)]
     Scene(#[from] crate::scene::SceneError),
-}
-
-/// Which policy drives the skills.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Policy {
-    /// The scripted oracles of `task::oracle`.
-    Oracle,
+    #[error(transparent)]
+    Learning(#[from] RlError),
+    #[error(transparent)]
+    Render(#[from] crate::mujoco::MujocoError),
 }
 
 /// The skill config each kind of plan step runs.
@@ -75,21 +80,50 @@ pub struct SkillPaths {
     pub close_fridge: PathBuf,
 }
 
+/// The trained policy each kind of plan step runs (`train-skill`'s checkpoints); a kind without
+/// one runs its oracle.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CheckpointPaths {
+    pub navigate: Option<PathBuf>,
+    pub pick: Option<PathBuf>,
+    pub place: Option<PathBuf>,
+    pub pick_drawer: Option<PathBuf>,
+    pub pick_fridge: Option<PathBuf>,
+    pub place_fridge: Option<PathBuf>,
+    pub open_drawer: Option<PathBuf>,
+    pub close_drawer: Option<PathBuf>,
+    pub open_fridge: Option<PathBuf>,
+    pub close_fridge: Option<PathBuf>,
+}
+
 /// A method config file (`configs/methods/`).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MethodConfig {
     pub name: String,
-    pub policy: Policy,
     pub skills: SkillPaths,
+    #[serde(default)]
+    pub checkpoints: CheckpointPaths,
 }
 
-/// A method, its skill configs loaded.
-#[derive(Debug, Clone)]
+/// A trained skill: its policy and the observations it was trained with.
+struct LearnedSkill {
+    policy: ActorCritic,
+    observation: ObservationConfig,
+}
+
+/// One kind of plan step's skill: its config, and its policy when it is a learned one.
+struct MethodSkill {
+    key: SkillKey,
+    config: EnvConfig,
+    learned: Option<LearnedSkill>,
+}
+
+/// A method, its skill configs and checkpoints loaded.
 pub struct Method {
     pub name: String,
-    pub policy: Policy,
-    skills: Vec<(SkillKey, EnvConfig)>,
+    skills: Vec<MethodSkill>,
 }
 
 /// The kinds of plan step a method names a skill for.
@@ -132,33 +166,70 @@ impl Method {
         let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
         let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
         let config: MethodConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
-        let s = &config.skills;
+        let (s, c) = (&config.skills, &config.checkpoints);
         let named = [
-            (SkillKey::Navigate, &s.navigate, "navigate"),
-            (SkillKey::Pick, &s.pick, "pick"),
-            (SkillKey::Place, &s.place, "place"),
-            (SkillKey::PickDrawer, &s.pick_drawer, "pick"),
-            (SkillKey::PickFridge, &s.pick_fridge, "pick"),
-            (SkillKey::PlaceFridge, &s.place_fridge, "place"),
-            (SkillKey::OpenDrawer, &s.open_drawer, "open_drawer"),
-            (SkillKey::CloseDrawer, &s.close_drawer, "close_drawer"),
-            (SkillKey::OpenFridge, &s.open_fridge, "open_fridge"),
-            (SkillKey::CloseFridge, &s.close_fridge, "close_fridge"),
+            (SkillKey::Navigate, &s.navigate, &c.navigate, "navigate"),
+            (SkillKey::Pick, &s.pick, &c.pick, "pick"),
+            (SkillKey::Place, &s.place, &c.place, "place"),
+            (SkillKey::PickDrawer, &s.pick_drawer, &c.pick_drawer, "pick"),
+            (SkillKey::PickFridge, &s.pick_fridge, &c.pick_fridge, "pick"),
+            (SkillKey::PlaceFridge, &s.place_fridge, &c.place_fridge, "place"),
+            (SkillKey::OpenDrawer, &s.open_drawer, &c.open_drawer, "open_drawer"),
+            (SkillKey::CloseDrawer, &s.close_drawer, &c.close_drawer, "close_drawer"),
+            (SkillKey::OpenFridge, &s.open_fridge, &c.open_fridge, "open_fridge"),
+            (SkillKey::CloseFridge, &s.close_fridge, &c.close_fridge, "close_fridge"),
         ];
         let mut skills = Vec::new();
-        for (key, skill_path, kind) in named {
+        for (key, skill_path, checkpoint, kind) in named {
             let skill = EnvConfig::from_file(skill_path)?;
             if skill.subtask.name() != kind {
                 return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));
             }
-            skills.push((key, skill));
+            let learned = checkpoint.as_deref().map(|path| load_skill(path, &skill)).transpose()?;
+            skills.push(MethodSkill { key, config: skill, learned });
         }
-        Ok(Method { name: config.name, policy: config.policy, skills })
+        Ok(Method { name: config.name, skills })
     }
 
-    fn skill(&self, step: &PlanStep) -> Option<&EnvConfig> {
+    fn skill(&self, step: &PlanStep) -> Option<&MethodSkill> {
         let key = SkillKey::of(step)?;
-        self.skills.iter().find(|(k, _)| *k == key).map(|(_, c)| c)
+        self.skills.iter().find(|s| s.key == key)
+    }
+
+    fn needs_renderer(&self) -> bool {
+        self.skills.iter().any(|s| s.learned.as_ref().is_some_and(|l| l.observation.needs_renderer()))
+    }
+}
+
+/// Loads the policy of `path` for `skill`, refusing one trained for other observations or
+/// actions than the skill's (as its training config turned them) before anything runs.
+fn load_skill(path: &Path, skill: &EnvConfig) -> Result<LearnedSkill, RlError> {
+    let checkpoint = Checkpoint::load(path)?;
+    let observation = checkpoint.metadata.train.observation_for(&skill.observation);
+    let space = observation.space();
+    checkpoint.check_spaces(&Spaces::of(&space, skill.action_space()))?;
+    let policy = ActorCritic::new(&checkpoint.metadata.policy, &space, skill.action_space(), 0)?;
+    checkpoint.restore_policy(&policy)?;
+    Ok(LearnedSkill { policy, observation })
+}
+
+/// What drives one skill's run.
+enum Driver<'a> {
+    Oracle(Oracle),
+    Learned { skill: &'a LearnedSkill, acting: Acting },
+}
+
+impl Driver<'_> {
+    fn act(&mut self, state: &mut EnvState, renderer: Option<&mut Renderer>) -> Result<Vec<f32>, ChainError> {
+        match self {
+            Driver::Oracle(oracle) => Ok(oracle.act(state)),
+            Driver::Learned { skill, acting } => {
+                let observation = skill.observation.observe(state, renderer)?;
+                let inputs = acting.inputs(std::slice::from_ref(&observation));
+                let decision = acting.decide(&skill.policy, &inputs, None).map_err(RlError::from)?;
+                Ok(decision.actions.into_iter().next().expect("one action per environment"))
+            }
+        }
     }
 }
 
@@ -193,6 +264,7 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
     let target0 = index(&first.object)?;
     let mut state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
     let mut progress = Progress::new(episode, &state.apartment)?;
+    let mut renderer = if method.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None };
     let limit = task_step_limit(episode.task);
     let mut steps = 0;
     let mut outcomes = Vec::new();
@@ -202,7 +274,8 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
             outcomes.push(StepOutcome { step: label, ending: "task limit", steps: 0 });
             continue;
         }
-        let config = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
+        let skill = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
+        let config = &skill.config;
         let target = &episode.targets[step.target];
         let object = index(&target.object)?;
         let (goal, receptacle) = match step.end {
@@ -217,10 +290,11 @@ pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, 
         if config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
             state.exempt_gripper_contacts();
         }
-        let driver = match method.policy {
-            Policy::Oracle => Oracle::for_config(config),
+        let driver = match &skill.learned {
+            Some(learned) => Driver::Learned { skill: learned, acting: Acting::new(&learned.policy, 1) },
+            None => Driver::Oracle(Oracle::for_config(config)),
         };
-        let (ending, taken) = run_skill(&mut state, driver, config, &step, &mut progress, limit - steps)?;
+        let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps)?;
         steps += taken;
         outcomes.push(StepOutcome { step: label, ending, steps: taken });
         if ending == "diverged" {
@@ -247,14 +321,22 @@ fn refresh_grid(state: &mut EnvState, config: &EnvConfig) {
     state.grid = state.apartment.grid.clone();
 }
 
-/// One skill, driven by `oracle`, until its termination rule, its maximum steps or the task's
+/// One skill, driven by `driver`, until its termination rule, its maximum steps or the task's
 /// remaining `budget`; returns how it ended and the steps it took.
-fn run_skill(state: &mut EnvState, mut oracle: Oracle, config: &EnvConfig, step: &PlanStep, progress: &mut Progress, budget: usize) -> Result<(&'static str, usize), ChainError> {
+fn run_skill(
+    state: &mut EnvState,
+    mut driver: Driver,
+    mut renderer: Option<&mut Renderer>,
+    config: &EnvConfig,
+    step: &PlanStep,
+    progress: &mut Progress,
+    budget: usize,
+) -> Result<(&'static str, usize), ChainError> {
     let navigation = config.subtask.navigation().is_some();
     let mask = config.subtask.gripper_mask();
     let mut been_away = false;
     for taken in 1..=config.max_steps.min(budget) {
-        let raw = oracle.act(state);
+        let raw = driver.act(state, renderer.as_deref_mut())?;
         let action = if navigation { Action::from_discrete(&raw, config.base_scale)? } else { Action::from_normalized(&raw, config.base_scale)? };
         match state.control_step(&action, mask) {
             Ok(_) => {}

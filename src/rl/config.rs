@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use super::RlError;
 use super::network::PolicyConfig;
 use super::ppo::PpoConfig;
+use crate::task::observation::ObservationConfig;
 use crate::task::{EnvConfig, Sensor};
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -127,7 +128,14 @@ impl TrainConfig {
                 )));
             }
         }
-        let observation = &mut env.observation;
+        env.observation = self.observation_for(&skill.observation);
+        Ok(env)
+    }
+
+    /// The skill's observations as this run's policy sees them (also what an evaluation of its
+    /// checkpoint must give it).
+    pub fn observation_for(&self, skill: &ObservationConfig) -> ObservationConfig {
+        let mut observation = skill.clone();
         let is_depth = |s: &Sensor| matches!(s, Sensor::HeadDepth | Sensor::ArmDepth);
         match self.observation.depth {
             DepthChoice::Keep => {}
@@ -146,7 +154,7 @@ impl TrainConfig {
         if let Some(beams) = self.observation.laser_beams {
             observation.laser_beams = beams;
         }
-        Ok(env)
+        observation
     }
 }
 

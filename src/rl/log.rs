@@ -42,17 +42,24 @@ fn write_error(path: &Path) -> impl Fn(std::io::Error) -> RlError + '_ {
 }
 
 impl TrainingLog {
-    /// Opens `dir/log.csv` (appending when resuming, so one file holds the whole run) and a new
-    /// event file in `dir`.
-    pub fn open(dir: &Path, append: bool) -> Result<TrainingLog, RlError> {
+    /// Opens `dir/log.csv` and a new event file in `dir`. Resuming from a checkpoint taken at
+    /// `resumed_at` steps keeps the rows up to it and appends, so one file holds the whole run
+    /// even when the run died after its last checkpoint.
+    pub fn open(dir: &Path, resumed_at: Option<u64>) -> Result<TrainingLog, RlError> {
         std::fs::create_dir_all(dir).map_err(write_error(dir))?;
         let csv_path = dir.join("log.csv");
-        let fresh = !append || !csv_path.exists();
-        let file = OpenOptions::new().create(true).write(true).append(!fresh).truncate(fresh).open(&csv_path).map_err(write_error(&csv_path))?;
-        let mut csv = BufWriter::new(file);
-        if fresh {
-            writeln!(csv, "{}", COLUMNS.join(",")).map_err(write_error(&csv_path))?;
+        let mut kept = format!("{}\n", COLUMNS.join(","));
+        if let (Some(steps), Ok(text)) = (resumed_at, std::fs::read_to_string(&csv_path)) {
+            for line in text.lines().skip(1) {
+                if line.split(',').next().and_then(|v| v.parse::<f64>().ok()).is_some_and(|s| s <= steps as f64) {
+                    kept.push_str(line);
+                    kept.push('\n');
+                }
+            }
         }
+        crate::io::write_atomic(&csv_path, kept.as_bytes())?;
+        let file = OpenOptions::new().append(true).open(&csv_path).map_err(write_error(&csv_path))?;
+        let csv = BufWriter::new(file);
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
         let events_path = dir.join(format!("events.out.tfevents.{}.m3.{}", now.as_secs(), std::process::id()));
         let mut events = BufWriter::new(File::create(&events_path).map_err(write_error(&events_path))?);

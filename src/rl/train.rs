@@ -151,7 +151,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     } else {
         (Adam::new(&policy.params)?, ChaCha8Rng::seed_from_u64(options.seed), 0, 0)
     };
-    let mut log = TrainingLog::open(&options.out, options.resume)?;
+    let mut log = TrainingLog::open(&options.out, options.resume.then_some(env_steps))?;
 
     let side = policy.observation_space.depth.first().map_or(0, |&(_, s)| s);
     let sensors = policy.observation_space.depth.len();
