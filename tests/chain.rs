@@ -11,14 +11,14 @@ use m3::episode::read_episodes;
 fn a_prepare_groceries_episode_runs_every_step_and_repeats_exactly() {
     let method = Method::from_file(Path::new("configs/methods/oracle.toml")).unwrap();
     let episode = read_episodes(Path::new("episodes/prepare_groceries/cross_configuration.jsonl.gz")).unwrap().remove(0);
-    let result = run_episode(&episode, &method).unwrap();
+    let result = run_episode(&episode, &method, 0).unwrap();
     // All twelve plan steps are accounted for: a skill that times out hands over to the next.
     assert_eq!(result.outcomes.len(), 12);
     assert!(result.outcomes.iter().all(|o| ["done", "time limit", "task limit", "diverged"].contains(&o.ending)));
     assert_eq!(result.stages, 6);
     assert!(result.stages_completed <= result.stages);
     assert!(result.steps <= 4000, "the task's step limit holds: {}", result.steps);
-    assert_eq!(run_episode(&episode, &method).unwrap(), result, "the same episode runs the same way");
+    assert_eq!(run_episode(&episode, &method, 0).unwrap(), result, "the same episode runs the same way");
 }
 
 #[test]
@@ -73,9 +73,9 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
     std::fs::write(&learned, format!("{good}\n[checkpoints]\npick = \"{}\"\n", pick.display())).unwrap();
     let method = Method::from_file(&learned).unwrap();
     let episode = read_episodes(Path::new("episodes/tidy_house/cross_configuration.jsonl.gz")).unwrap().remove(0);
-    let result = run_episode(&episode, &method).unwrap();
+    let result = run_episode(&episode, &method, 0).unwrap();
     assert_eq!(result.outcomes.len(), 20, "TidyHouse: five objects × navigate, pick, navigate, place");
-    assert_eq!(run_episode(&episode, &method).unwrap(), result, "a trained skill acts deterministically");
+    assert_eq!(run_episode(&episode, &method, 0).unwrap(), result, "a trained skill acts deterministically");
 
     // A checkpoint of another skill's observations, named for Pick, is refused before anything runs.
     let reach = tiny_checkpoint("configs/skills/reach_stationary.toml", &dir.join("reach"));
@@ -88,4 +88,25 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
     let text = Method::from_file(&missing).err().unwrap().to_string();
     assert!(text.starts_with("checkpoint ") && text.contains("none.safetensors"), "{text}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn evaluation_with_the_same_seeds_gives_identical_json_and_each_seed_its_own_start() {
+    use m3::chain::report::evaluate;
+    use m3::episode::{Split, Task};
+    let methods = vec![Method::every_seed(Path::new("configs/methods/oracle.toml")).unwrap()];
+    let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap();
+    let episodes = &episodes[..1];
+    let run = || evaluate(Task::SetTable, Split::CrossConfiguration, &methods, episodes, &[3, 4], |_| {}).unwrap();
+    let (first, second) = (run(), run());
+    assert_eq!(serde_json::to_string(&first).unwrap(), serde_json::to_string(&second).unwrap());
+    let runs = &first.methods[0].runs;
+    assert_eq!(runs.iter().map(|r| r.evaluation_seed).collect::<Vec<_>>(), vec![3, 4]);
+    let table = first.table();
+    assert_eq!(table.lines().count(), 2 + first.methods[0].stages.len(), "{table}");
+
+    let apartment = m3::scene::Apartment::new(episodes[0].scene.macro_id, episodes[0].scene.micro_id).unwrap();
+    let (a, b) = (apartment.random_robot_start(3), apartment.random_robot_start(4));
+    assert_ne!((a.x, a.y, a.yaw), (b.x, b.y, b.yaw));
+    assert_eq!(apartment.random_robot_start(3), a);
 }

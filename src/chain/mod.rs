@@ -6,6 +6,7 @@
 //! Evaluation seeds, videos and `evaluate-task`'s full interface are still to come.
 
 pub mod plan;
+pub mod report;
 pub mod runner;
 pub mod stages;
 

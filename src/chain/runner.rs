@@ -105,6 +105,10 @@ pub struct MethodConfig {
     pub skills: SkillPaths,
     #[serde(default)]
     pub checkpoints: CheckpointPaths,
+    /// The skills' training seeds: each checkpoint path's `{seed}` is replaced by each in turn,
+    /// and the method is evaluated once per seed (the paper: 3).
+    #[serde(default)]
+    pub training_seeds: Vec<u64>,
 }
 
 /// A trained skill: its policy and the observations it was trained with.
@@ -120,9 +124,11 @@ struct MethodSkill {
     learned: Option<LearnedSkill>,
 }
 
-/// A method, its skill configs and checkpoints loaded.
+/// A method, its skill configs and checkpoints (of one training seed) loaded.
 pub struct Method {
     pub name: String,
+    /// The training seed of its checkpoints, if it has any.
+    pub training_seed: Option<u64>,
     skills: Vec<MethodSkill>,
 }
 
@@ -163,9 +169,26 @@ impl Method {
     /// Reads a method config and every skill config it names; a missing or malformed file, or a
     /// skill config of the wrong kind, is an error naming the file.
     pub fn from_file(path: &Path) -> Result<Method, ChainError> {
+        Ok(Method::every_seed(path)?.remove(0))
+    }
+
+    /// The method once per training seed of its config (once if it names none).
+    pub fn every_seed(path: &Path) -> Result<Vec<Method>, ChainError> {
         let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
         let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
         let config: MethodConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        if config.training_seeds.is_empty() {
+            return Ok(vec![Method::load(path, &config, None)?]);
+        }
+        config.training_seeds.iter().map(|&seed| Method::load(path, &config, Some(seed))).collect()
+    }
+
+    fn load(path: &Path, config: &MethodConfig, training_seed: Option<u64>) -> Result<Method, ChainError> {
+        let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
+        let seeded = |checkpoint: &Path| match training_seed {
+            Some(seed) => PathBuf::from(checkpoint.to_string_lossy().replace("{seed}", &seed.to_string())),
+            None => checkpoint.to_path_buf(),
+        };
         let (s, c) = (&config.skills, &config.checkpoints);
         let named = [
             (SkillKey::Navigate, &s.navigate, &c.navigate, "navigate"),
@@ -185,10 +208,10 @@ impl Method {
             if skill.subtask.name() != kind {
                 return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));
             }
-            let learned = checkpoint.as_deref().map(|path| load_skill(path, &skill)).transpose()?;
+            let learned = checkpoint.as_deref().map(|path| load_skill(&seeded(path), &skill)).transpose()?;
             skills.push(MethodSkill { key, config: skill, learned });
         }
-        Ok(Method { name: config.name, skills })
+        Ok(Method { name: config.name.clone(), training_seed, skills })
     }
 
     fn skill(&self, step: &PlanStep) -> Option<&MethodSkill> {
@@ -253,12 +276,12 @@ pub struct EpisodeResult {
     pub outcomes: Vec<StepOutcome>,
 }
 
-/// Runs `method` on `episode`: the task's plan, skill after skill, from the robot's default
-/// start with its arm at rest.
-pub fn run_episode(episode: &Episode, method: &Method) -> Result<EpisodeResult, ChainError> {
+/// Runs `method` on `episode`: the task's plan, skill after skill, from a start drawn from the
+/// evaluation seed `seed` (a uniform navigable cell and heading, the arm at rest).
+pub fn run_episode(episode: &Episode, method: &Method, seed: u64) -> Result<EpisodeResult, ChainError> {
     let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id)?;
     apartment.open_doors(&episode.articulations);
-    let base = apartment.default_robot_start();
+    let base = apartment.random_robot_start(seed ^ (episode.episode_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let first = &episode.targets[0];
     let index = |object: &str| episode.object_index(object).ok_or_else(|| TaskError::State(format!("episode {} has no object {object}", episode.episode_id)));
     let target0 = index(&first.object)?;

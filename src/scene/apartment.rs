@@ -388,6 +388,21 @@ impl Apartment {
         crate::robot::BasePose::new(x, y, 0.0)
     }
 
+    /// The paper's evaluation start: a navigable cell (clear of everything for the base's
+    /// radius) and a heading, both uniform, drawn from `seed`.
+    pub fn random_robot_start(&self, seed: u64) -> crate::robot::BasePose {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let cells: Vec<_> = self.grid.navigable_cells().collect();
+        let yaw = rng.random_range(-PI..PI);
+        match cells.get(rng.random_range(0..cells.len().max(1))) {
+            Some(&cell) => {
+                let [x, y] = self.grid.center(cell);
+                crate::robot::BasePose::new(x, y, yaw)
+            }
+            None => self.default_robot_start(),
+        }
+    }
+
     pub fn receptacle(&self, name: &str) -> Option<&Receptacle> {
         self.receptacles.iter().find(|r| r.name() == name)
     }

@@ -1,0 +1,130 @@
+//! Evaluation reports as the paper gives them: every stage's progressive completion rate per
+//! method, averaged over its runs (training seeds × evaluation seeds, 3 × 3 in the paper) with
+//! the standard error over those runs, as a Markdown table, a JSON file and a plot.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use super::runner::{ChainError, EpisodeResult, Method, run_episode};
+use super::stages::stages;
+use crate::episode::{Episode, Split, Task};
+use crate::plot::{Chart, Series, line_chart};
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StageRate {
+    pub stage: String,
+    pub completion: f64,
+    pub standard_error: f64,
+}
+
+/// One run: one training seed's skills on every episode from one evaluation seed's starts.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Run {
+    pub training_seed: Option<u64>,
+    pub evaluation_seed: u64,
+    /// Per stage, the fraction of episodes that completed it.
+    pub completion: Vec<f64>,
+    pub episodes: Vec<EpisodeResult>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MethodReport {
+    pub method: String,
+    pub stages: Vec<StageRate>,
+    pub runs: Vec<Run>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Report {
+    pub task: Task,
+    pub split: Split,
+    pub episodes: usize,
+    pub evaluation_seeds: Vec<u64>,
+    pub methods: Vec<MethodReport>,
+}
+
+/// The mean of each stage over the runs, and its standard error: over the runs when there are
+/// several, else over the episodes of the one run (binomial).
+fn stage_rates(names: &[String], runs: &[Run]) -> Vec<StageRate> {
+    let k = runs.len() as f64;
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let values: Vec<f64> = runs.iter().map(|r| r.completion[i]).collect();
+            let mean = values.iter().sum::<f64>() / k.max(1.0);
+            let standard_error = if runs.len() > 1 {
+                (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt() / k.sqrt()
+            } else {
+                let n = runs.first().map_or(1, |r| r.episodes.len().max(1)) as f64;
+                (mean * (1.0 - mean) / n).sqrt()
+            };
+            StageRate { stage: name.clone(), completion: mean, standard_error }
+        })
+        .collect()
+}
+
+/// Evaluates each method (given once per training seed) on `episodes` from each evaluation
+/// seed's starts; `on_episode` is called after every episode (a progress bar).
+pub fn evaluate(task: Task, split: Split, methods: &[Vec<Method>], episodes: &[Episode], seeds: &[u64], mut on_episode: impl FnMut(&str)) -> Result<Report, ChainError> {
+    let names: Vec<String> = stages(task).into_iter().map(|s| s.name).collect();
+    let mut reports = Vec::new();
+    for per_seed in methods {
+        let mut runs = Vec::new();
+        for method in per_seed {
+            for &seed in seeds {
+                let mut results = Vec::new();
+                for episode in episodes {
+                    results.push(run_episode(episode, method, seed)?);
+                    on_episode(&method.name);
+                }
+                let n = results.len().max(1) as f64;
+                let completion = (0..names.len()).map(|i| results.iter().filter(|r| r.stages_completed > i).count() as f64 / n).collect();
+                runs.push(Run { training_seed: method.training_seed, evaluation_seed: seed, completion, episodes: results });
+            }
+        }
+        let name = per_seed.first().map_or_else(String::new, |m| m.name.clone());
+        reports.push(MethodReport { method: name, stages: stage_rates(&names, &runs), runs });
+    }
+    Ok(Report { task, split, episodes: episodes.len(), evaluation_seeds: seeds.to_vec(), methods: reports })
+}
+
+impl Report {
+    /// Stages down, methods across: "mean% ± standard error".
+    pub fn table(&self) -> String {
+        let runs = |m: &MethodReport| m.runs.len();
+        let mut table = format!(
+            "| stage | {} |\n|---|{}\n",
+            self.methods.iter().map(|m| format!("{} ({} episodes × {} runs)", m.method, self.episodes, runs(m))).collect::<Vec<_>>().join(" | "),
+            "---|".repeat(self.methods.len())
+        );
+        let stage_count = self.methods.first().map_or(0, |m| m.stages.len());
+        for i in 0..stage_count {
+            table.push_str(&format!("| {} |", self.methods[0].stages[i].stage));
+            for m in &self.methods {
+                table.push_str(&format!(" {:.1}% ± {:.1} |", 100.0 * m.stages[i].completion, 100.0 * m.stages[i].standard_error));
+            }
+            table.push('\n');
+        }
+        table
+    }
+
+    /// Writes `dir/TASK_SPLIT.{md,json,png}` atomically; returns `dir/TASK_SPLIT`.
+    pub fn write(&self, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
+        let stem = dir.join(format!("{}_{}", self.task.name(), self.split.name()));
+        let with = |extension: &str| stem.with_extension(extension);
+        crate::io::write_atomic(&with("json"), serde_json::to_string_pretty(self).expect("plain data serializes").as_bytes())?;
+        crate::io::write_atomic(&with("md"), self.table().as_bytes())?;
+        let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
+        let title = format!("{} ({}, {} episodes)", self.task.name(), self.split.name(), self.episodes);
+        let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: (0.0, 100.0), x_names: Some(&names) };
+        let series: Vec<Series> = self
+            .methods
+            .iter()
+            .map(|m| Series { name: m.method.clone(), points: m.stages.iter().enumerate().map(|(i, s)| (i as f64, 100.0 * s.completion)).collect() })
+            .collect();
+        line_chart(&with("png"), &chart, &series)?;
+        Ok(stem)
+    }
+}
