@@ -8,8 +8,10 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use m3::chain::Method;
 use m3::chain::report::evaluate;
+use m3::chain::runner::run_episode_watched;
+use m3::chain::video::Recorder;
+use m3::chain::Method;
 use m3::episode::{Split, Task, read_episodes, split_path};
 
 #[derive(Parser, Debug)]
@@ -34,6 +36,16 @@ struct Args {
     /// run and episode) and .png (completion per stage, one line per method), written atomically.
     #[arg(long, default_value = "out/evaluation")]
     out: PathBuf,
+    /// Also film the first episode of the first method (its first training and evaluation
+    /// seeds) as a GIF here: third-person RGB beside head depth.
+    #[arg(long)]
+    video: Option<PathBuf>,
+    /// Control steps between video frames (30 per second of the episode).
+    #[arg(long, default_value_t = 8)]
+    video_every: usize,
+    /// At most this many frames (the video stops there; the episode runs on).
+    #[arg(long, default_value_t = 300)]
+    video_frames: usize,
 }
 
 fn run(args: &Args) -> m3::cli::Outcome {
@@ -51,7 +63,14 @@ fn run(args: &Args) -> m3::cli::Outcome {
     })?;
     bar.finish_and_clear();
     let stem = report.write(&args.out)?;
-    Ok(format!("{}\nwritten to {}.{{md,json,png}}", report.table().trim_end(), stem.display()))
+    let mut filmed = String::new();
+    if let (Some(path), Some(method), Some(episode)) = (&args.video, methods.first().and_then(|m| m.first()), episodes.first()) {
+        let mut recorder = Recorder::new(args.video_every, args.video_frames);
+        run_episode_watched(episode, method, args.seeds[0], &mut |state| recorder.watch(state))?;
+        recorder.write_gif(path)?;
+        filmed = format!("; {} frames of episode {} filmed to {}", recorder.frames(), episode.episode_id, path.display());
+    }
+    Ok(format!("{}\nwritten to {}.{{md,json,png}}{filmed}", report.table().trim_end(), stem.display()))
 }
 
 fn main() -> ExitCode {

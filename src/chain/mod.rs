@@ -9,6 +9,7 @@ pub mod plan;
 pub mod report;
 pub mod runner;
 pub mod stages;
+pub mod video;
 
 pub use plan::{Container, End, PlanStep, Skill, plan};
 pub use runner::{ChainError, EpisodeResult, Method, run_episode};

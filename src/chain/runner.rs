@@ -279,6 +279,14 @@ pub struct EpisodeResult {
 /// Runs `method` on `episode`: the task's plan, skill after skill, from a start drawn from the
 /// evaluation seed `seed` (a uniform navigable cell and heading, the arm at rest).
 pub fn run_episode(episode: &Episode, method: &Method, seed: u64) -> Result<EpisodeResult, ChainError> {
+    run_episode_watched(episode, method, seed, &mut |_| Ok(()))
+}
+
+/// What watches an episode: called after every control step (e.g. to film it).
+pub type Watcher<'a> = dyn FnMut(&mut EnvState) -> Result<(), ChainError> + 'a;
+
+/// `run_episode`, calling `watch` after every control step.
+pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch: &mut Watcher) -> Result<EpisodeResult, ChainError> {
     let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id)?;
     apartment.open_doors(&episode.articulations);
     let base = apartment.random_robot_start(seed ^ (episode.episode_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
@@ -317,7 +325,7 @@ pub fn run_episode(episode: &Episode, method: &Method, seed: u64) -> Result<Epis
             Some(learned) => Driver::Learned { skill: learned, acting: Acting::new(&learned.policy, 1) },
             None => Driver::Oracle(Oracle::for_config(config)),
         };
-        let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps)?;
+        let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps, watch)?;
         steps += taken;
         outcomes.push(StepOutcome { step: label, ending, steps: taken });
         if ending == "diverged" {
@@ -326,7 +334,7 @@ pub fn run_episode(episode: &Episode, method: &Method, seed: u64) -> Result<Epis
         if step.skill == Skill::Place && state.grasp.held().is_some() {
             state.grasp.release(&mut state.scene.data);
         }
-        steps += reset_arm(&mut state, &mut progress, limit - steps)?;
+        steps += reset_arm(&mut state, &mut progress, limit - steps, watch)?;
     }
     Ok(EpisodeResult { episode_id: episode.episode_id, stages_completed: progress.completed(), stages: progress.names().count(), steps, outcomes })
 }
@@ -354,6 +362,7 @@ fn run_skill(
     step: &PlanStep,
     progress: &mut Progress,
     budget: usize,
+    watch: &mut Watcher,
 ) -> Result<(&'static str, usize), ChainError> {
     let navigation = config.subtask.navigation().is_some();
     let mask = config.subtask.gripper_mask();
@@ -367,6 +376,7 @@ fn run_skill(
             Err(e) => return Err(e.into()),
         }
         progress.update(state);
+        watch(state)?;
         let at_rest = state.ee_to_rest() <= REST_DISTANCE;
         been_away |= state.ee_to_rest() >= AWAY_DISTANCE;
         let done = match step.skill {
@@ -384,7 +394,7 @@ fn run_skill(
 
 /// Sets the arm's PD targets to the rest pose and lets it settle for [`ARM_RESET_STEPS`] steps
 /// (or what is left of the task's budget); returns the steps taken.
-fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize) -> Result<usize, ChainError> {
+fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<usize, ChainError> {
     let data = &mut state.scene.data;
     let deltas: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| rest - now).collect();
     state.robot.add_to_arm_targets(data, &deltas);
@@ -397,6 +407,7 @@ fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize) -> Re
             Err(e) => return Err(e.into()),
         }
         progress.update(state);
+        watch(state)?;
     }
     Ok(steps)
 }
