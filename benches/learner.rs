@@ -21,7 +21,7 @@ use m3::rl::ops::{conv2d, gru_sequence};
 use m3::rl::ppo::{self, PpoConfig};
 use m3::rl::rollout::{Rollout, RolloutShape, StepEnd};
 use m3::rl::train::{TrainOptions, build_policy, keep_freed_memory, train};
-use m3::task::{ActionSpace, EnvConfig, Observation};
+use m3::task::{EnvConfig, Observation};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -104,23 +104,7 @@ fn observation(policy: &ActorCritic, rng: &mut ChaCha8Rng) -> Observation {
 
 /// Fills a rollout by acting on synthetic observations; gives the seconds per acting step.
 fn synthetic_rollout(policy: &ActorCritic, ppo: &PpoConfig, rng: &mut ChaCha8Rng) -> (Rollout, f64) {
-    let side = policy.observation_space.depth.first().map_or(0, |&(_, s)| s);
-    let sensors = policy.observation_space.depth.len();
-    let action_len = match policy.action_space {
-        ActionSpace::Continuous { dim } => dim,
-        ActionSpace::Discrete { .. } => 1,
-    };
-    let shape = RolloutShape {
-        steps: ppo.steps,
-        envs: ppo.num_envs,
-        state_dim: policy.observation_space.state.iter().map(|(_, n)| n).sum(),
-        depth_len: side * side * sensors,
-        depth_side: side,
-        depth_sensors: sensors,
-        action_width: m3::rl::network::action_width(policy.action_space),
-        action_len,
-        hidden: policy.hidden_size(),
-    };
+    let shape = RolloutShape::of(policy, ppo.steps, ppo.num_envs);
     let mut rollout = Rollout::new(shape);
     let mut acting = Acting::new(policy, shape.envs);
     rollout.initial_hidden = acting.hidden.clone();
@@ -131,13 +115,7 @@ fn synthetic_rollout(policy: &ActorCritic, ppo: &PpoConfig, rng: &mut ChaCha8Rng
         let inputs = acting.inputs(&observations);
         let (seconds, decision) = time(|| acting.decide(policy, &inputs, Some(&mut sample_rng)).unwrap());
         act_seconds.push(seconds);
-        rollout.state.extend_from_slice(&inputs.state);
-        rollout.depth.extend_from_slice(&inputs.depth);
-        rollout.previous_action.extend_from_slice(&inputs.previous_action);
-        rollout.masks.extend_from_slice(&inputs.masks);
-        rollout.actions.extend(decision.actions.iter().flatten());
-        rollout.log_probs.extend_from_slice(&decision.log_probs);
-        rollout.values.extend_from_slice(&decision.values);
+        rollout.record(&inputs, &decision);
         for i in 0..shape.envs {
             rollout.rewards.push(rng.random_range(-0.1f32..0.1));
             // An episode ends every 100 steps or so, a few of them by the time limit.

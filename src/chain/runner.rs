@@ -238,7 +238,7 @@ fn load_skill(path: &Path, skill: &EnvConfig) -> Result<LearnedSkill, RlError> {
 
 /// What drives one skill's run.
 enum Driver<'a> {
-    Oracle(Oracle),
+    Oracle(Box<Oracle>),
     Learned { skill: &'a LearnedSkill, acting: Acting },
 }
 
@@ -323,7 +323,7 @@ pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch:
         }
         let driver = match &skill.learned {
             Some(learned) => Driver::Learned { skill: learned, acting: Acting::new(&learned.policy, 1) },
-            None => Driver::Oracle(Oracle::for_config(config)),
+            None => Driver::Oracle(Box::new(Oracle::for_config(config))),
         };
         let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps, watch)?;
         steps += taken;
@@ -354,6 +354,7 @@ fn refresh_grid(state: &mut EnvState, config: &EnvConfig) {
 
 /// One skill, driven by `driver`, until its termination rule, its maximum steps or the task's
 /// remaining `budget`; returns how it ended and the steps it took.
+#[allow(clippy::too_many_arguments)]
 fn run_skill(
     state: &mut EnvState,
     mut driver: Driver,

@@ -31,7 +31,7 @@ impl Recorder {
     /// Called after every control step: renders a frame every `every` steps, up to the cap.
     pub fn watch(&mut self, state: &mut EnvState) -> Result<(), ChainError> {
         self.steps += 1;
-        if (self.steps - 1) % self.every != 0 || self.frames.len() >= self.max_frames {
+        if !(self.steps - 1).is_multiple_of(self.every) || self.frames.len() >= self.max_frames {
             return Ok(());
         }
         let model = state.scene.model.clone();

@@ -70,7 +70,7 @@ impl PpoConfig {
         if self.num_envs == 0 || self.steps == 0 || self.epochs == 0 || self.minibatches == 0 {
             candle_core::bail!("PPO needs at least one environment, step, epoch and minibatch");
         }
-        if self.num_envs % self.minibatches != 0 {
+        if !self.num_envs.is_multiple_of(self.minibatches) {
             candle_core::bail!("{} environments do not split into {} minibatches of whole sequences", self.num_envs, self.minibatches);
         }
         Ok(())

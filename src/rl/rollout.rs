@@ -7,7 +7,9 @@
 
 use candle_core::{Device, Result, Tensor};
 
-use super::network::Inputs;
+use super::act::{Decision, StepInputs};
+use super::network::{ActorCritic, Inputs, action_width};
+use crate::task::ActionSpace;
 
 /// How one step ended its episode, if it did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -34,6 +36,28 @@ pub struct RolloutShape {
     /// Values per stored action (the continuous dimension, or 1 for a discrete index).
     pub action_len: usize,
     pub hidden: usize,
+}
+
+impl RolloutShape {
+    /// The rollout of `steps` × `envs` for `policy`'s observations and actions.
+    pub fn of(policy: &ActorCritic, steps: usize, envs: usize) -> RolloutShape {
+        let side = policy.observation_space.depth.first().map_or(0, |&(_, s)| s);
+        let sensors = policy.observation_space.depth.len();
+        RolloutShape {
+            steps,
+            envs,
+            state_dim: policy.observation_space.state.iter().map(|(_, n)| n).sum(),
+            depth_len: side * side * sensors,
+            depth_side: side,
+            depth_sensors: sensors,
+            action_width: action_width(policy.action_space),
+            action_len: match policy.action_space {
+                ActionSpace::Continuous { dim } => dim,
+                ActionSpace::Discrete { .. } => 1,
+            },
+            hidden: policy.hidden_size(),
+        }
+    }
 }
 
 pub struct Rollout {
@@ -74,6 +98,18 @@ impl Rollout {
             initial_hidden: Vec::new(),
             last_values: Vec::new(),
         }
+    }
+
+    /// Stores what the policy saw and decided at one step of every environment (the step's
+    /// outcome, rewards and ends, comes after the environments have stepped).
+    pub fn record(&mut self, inputs: &StepInputs, decision: &Decision) {
+        self.state.extend_from_slice(&inputs.state);
+        self.depth.extend_from_slice(&inputs.depth);
+        self.previous_action.extend_from_slice(&inputs.previous_action);
+        self.masks.extend_from_slice(&inputs.masks);
+        self.actions.extend(decision.actions.iter().flatten());
+        self.log_probs.extend_from_slice(&decision.log_probs);
+        self.values.extend_from_slice(&decision.values);
     }
 
     pub fn clear(&mut self) {

@@ -14,10 +14,10 @@ use super::adam::Adam;
 use super::checkpoint::{self, Checkpoint, Metadata, Progress, Spaces};
 use super::config::TrainConfig;
 use super::log::{COLUMNS, TrainingLog};
-use super::network::{ActorCritic, action_width};
+use super::network::ActorCritic;
 use super::ppo;
 use super::rollout::{Rollout, RolloutShape, StepEnd};
-use crate::task::{ActionSpace, EnvConfig, RearrangeEnv, VectorEnv};
+use crate::task::{EnvConfig, RearrangeEnv, VectorEnv};
 
 /// Evaluation episodes draw from seeds salted with this, which training never uses.
 const EVALUATION_SALT: u64 = 0x5EED_E7A1_0000_0000;
@@ -153,22 +153,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     };
     let mut log = TrainingLog::open(&options.out, options.resume.then_some(env_steps))?;
 
-    let side = policy.observation_space.depth.first().map_or(0, |&(_, s)| s);
-    let sensors = policy.observation_space.depth.len();
-    let shape = RolloutShape {
-        steps: config.ppo.steps,
-        envs: config.ppo.num_envs,
-        state_dim: policy.observation_space.state.iter().map(|(_, n)| n).sum(),
-        depth_len: side * side * sensors,
-        depth_side: side,
-        depth_sensors: sensors,
-        action_width: action_width(policy.action_space),
-        action_len: match policy.action_space {
-            ActionSpace::Continuous { dim } => dim,
-            ActionSpace::Discrete { .. } => 1,
-        },
-        hidden: policy.hidden_size(),
-    };
+    let shape = RolloutShape::of(&policy, config.ppo.steps, config.ppo.num_envs);
     // A resumed run's environments start new episodes from a seed stream of their own.
     let mut vector = VectorEnv::new(&env, shape.envs, options.threads, options.seed.wrapping_add(updates.wrapping_mul(0x9E37_79B9)))?;
     let mut observations = vector.reset()?;
@@ -201,13 +186,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         for _ in 0..shape.steps {
             let inputs = acting.inputs(&observations);
             let decision = acting.decide(&policy, &inputs, Some(&mut rng))?;
-            rollout.state.extend_from_slice(&inputs.state);
-            rollout.depth.extend_from_slice(&inputs.depth);
-            rollout.previous_action.extend_from_slice(&inputs.previous_action);
-            rollout.masks.extend_from_slice(&inputs.masks);
-            rollout.actions.extend(decision.actions.iter().flatten());
-            rollout.log_probs.extend_from_slice(&decision.log_probs);
-            rollout.values.extend_from_slice(&decision.values);
+            rollout.record(&inputs, &decision);
             let steps = vector.step(&decision.actions)?;
             let truncated: Vec<usize> = (0..shape.envs).filter(|&i| steps[i].result.truncated).collect();
             let mut bootstrap = vec![0.0f32; shape.envs];
