@@ -110,3 +110,12 @@ fn evaluation_with_the_same_seeds_gives_identical_json_and_each_seed_its_own_sta
     assert_ne!((a.x, a.y, a.yaw), (b.x, b.y, b.yaw));
     assert_eq!(apartment.random_robot_start(3), a);
 }
+
+#[test]
+fn the_learned_methods_stop_at_their_first_missing_checkpoint_with_its_path() {
+    for method in ["m3", "m_p", "s_p"] {
+        let text = Method::every_seed(Path::new(&format!("configs/methods/{method}.toml"))).err().unwrap().to_string();
+        let expected = format!("checkpoint checkpoints/{method}/navigate/seed0/checkpoint.safetensors: ");
+        assert!(text.starts_with(&expected), "{text}");
+    }
+}
