@@ -17,7 +17,7 @@ use super::log::{COLUMNS, TrainingLog};
 use super::network::ActorCritic;
 use super::ppo;
 use super::rollout::{Rollout, RolloutShape, StepEnd};
-use crate::task::{EnvConfig, RearrangeEnv, VectorEnv};
+use crate::task::{EnvConfig, VectorEnv};
 
 /// Evaluation episodes draw from seeds salted with this, which training never uses.
 const EVALUATION_SALT: u64 = 0x5EED_E7A1_0000_0000;
@@ -84,8 +84,9 @@ pub fn checkpoint_path(out: &Path) -> PathBuf {
     out.join("checkpoint.safetensors")
 }
 
-/// Runs `policy` on `episodes` held-out starts of `env` (each of up to 16 environments runs
-/// its share), acting with the Gaussian's mean or the most likely discrete action.
+/// Runs `policy` on `episodes` starts of `env` drawn from seeds training never uses (each of up
+/// to 16 environments runs its share), acting with the Gaussian's mean or the most likely
+/// discrete action.
 pub fn evaluate(policy: &ActorCritic, env: &EnvConfig, episodes: usize, seed: u64, threads: usize) -> Result<Evaluation, RlError> {
     let envs = episodes.clamp(1, 16);
     let mut vector = VectorEnv::new(env, envs, threads, seed ^ EVALUATION_SALT)?;
@@ -123,8 +124,7 @@ pub fn evaluate(policy: &ActorCritic, env: &EnvConfig, episodes: usize, seed: u6
 
 /// The policy for `env` with `train`'s sizes, seeded by `seed`.
 pub fn build_policy(env: &EnvConfig, train: &TrainConfig, seed: u64) -> Result<ActorCritic, RlError> {
-    let probe = RearrangeEnv::new(env.clone())?;
-    Ok(ActorCritic::new(&train.policy, &probe.observation_space(), probe.action_space(), seed)?)
+    Ok(ActorCritic::new(&train.policy, &env.observation.space(), env.action_space(), seed)?)
 }
 
 /// Trains to `options.train.total_steps`, calling `report` after every update.
@@ -132,6 +132,9 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     let config = &options.train;
     config.ppo.check()?;
     let env = config.environment(&options.skill)?;
+    // Held out: the skill config's own episodes (an evaluation split: scene configurations the
+    // training never sees), seen as the policy sees its training.
+    let held_out = EnvConfig { observation: env.observation.clone(), ..options.skill.clone() };
     let policy = build_policy(&env, config, options.seed)?;
     let spaces = Spaces::of(&policy.observation_space, policy.action_space);
     let batch = (config.ppo.num_envs * config.ppo.steps) as u64;
@@ -233,7 +236,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         updates += 1;
 
         let evaluation = if config.evaluation.every > 0 && updates % config.evaluation.every == 0 && updates < total_updates {
-            Some(evaluate(&policy, &env, config.evaluation.episodes, options.seed, options.threads)?)
+            Some(evaluate(&policy, &held_out, config.evaluation.episodes, options.seed, options.threads)?)
         } else {
             None
         };
@@ -260,7 +263,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
 
     // A run stopped early is evaluated when it finishes.
     let final_evaluation = if updates == total_updates {
-        Some(evaluate(&policy, &env, config.evaluation.final_episodes, options.seed, options.threads)?)
+        Some(evaluate(&policy, &held_out, config.evaluation.final_episodes, options.seed, options.threads)?)
     } else {
         None
     };
