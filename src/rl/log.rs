@@ -61,7 +61,11 @@ impl TrainingLog {
         let file = OpenOptions::new().append(true).open(&csv_path).map_err(write_error(&csv_path))?;
         let csv = BufWriter::new(file);
         let now = std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).unwrap_or_default();
-        let events_path = dir.join(format!("events.out.tfevents.{}.m3.{}", now.as_secs(), std::process::id()));
+        // TensorBoard's naming: time, host, process, and a count within the process, so that two
+        // runs in one process and one second do not write one file.
+        static OPENED: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+        let count = OPENED.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let events_path = dir.join(format!("events.out.tfevents.{}.m3.{}.{count}", now.as_secs(), std::process::id()));
         let mut events = BufWriter::new(File::create(&events_path).map_err(write_error(&events_path))?);
         events.write_all(&tf_record(&event(now.as_secs_f64(), 0, EventBody::FileVersion("brain.Event:2")))).map_err(write_error(&events_path))?;
         Ok(TrainingLog { csv, events, csv_path })
