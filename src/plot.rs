@@ -30,6 +30,16 @@ pub struct Chart<'a> {
     pub y_range: (f64, f64),
     /// Names for integer x positions (stages), instead of numbers.
     pub x_names: Option<&'a [String]>,
+    /// Where the legend goes: the corner the lines leave empty.
+    pub legend: Corner,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Corner {
+    /// For rising lines (learning curves).
+    UpperLeft,
+    /// For falling lines (progressive completion).
+    LowerLeft,
 }
 
 const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), RGBColor(44, 160, 44), RGBColor(214, 39, 40), RGBColor(148, 103, 189), RGBColor(140, 86, 75)];
@@ -83,8 +93,13 @@ pub fn line_chart(path: &Path, chart: &Chart, series: &[Series]) -> Result<(), I
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
             context.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(|e| fail(e.to_string()))?;
         }
+        let position = match chart.legend {
+            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+        };
         context
             .configure_series_labels()
+            .position(position)
             .label_font((FONT_NAME, 14))
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)

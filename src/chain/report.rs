@@ -9,7 +9,7 @@ use serde::Serialize;
 use super::runner::{ChainError, EpisodeResult, Method, run_episode};
 use super::stages::stages;
 use crate::episode::{Episode, Split, Task};
-use crate::plot::{Chart, Series, line_chart};
+use crate::plot::{Chart, Corner, Series, line_chart};
 
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct StageRate {
@@ -118,7 +118,7 @@ impl Report {
         crate::io::write_atomic(&with("md"), self.table().as_bytes())?;
         let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
         let title = format!("{} ({}, {} episodes)", self.task.name(), self.split.name(), self.episodes);
-        let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: (0.0, 100.0), x_names: Some(&names) };
+        let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: (0.0, 100.0), x_names: Some(&names), legend: Corner::LowerLeft };
         let series: Vec<Series> = self
             .methods
             .iter()

@@ -172,7 +172,7 @@ pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> 
         })
         .collect();
     let path = dir.join("learning_curve.png");
-    let chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None };
+    let chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None, legend: crate::plot::Corner::UpperLeft };
     let series = [
         crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: smoothed },
         crate::plot::Series { name: "held-out starts".into(), points: held_out },
