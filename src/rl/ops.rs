@@ -330,7 +330,6 @@ impl GruSequence {
             let rows = t * b..(t + 1) * b;
             {
                 let last: &[f32] = if t == 0 { initial } else { &trace.outputs[(t - 1) * b * h..t * b * h] };
-                let last = last.to_vec();
                 let previous = &mut trace.previous[rows.start * h..rows.end * h];
                 for (i, (p, l)) in previous.chunks_exact_mut(h).zip(last.chunks_exact(h)).enumerate() {
                     let mask = self.masks[rows.start + i];
