@@ -23,6 +23,19 @@ fn max_difference(a: &Tensor, b: &Tensor) -> f32 {
     a.sub(b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f32>().unwrap()
 }
 
+/// Backpropagates the same random probe of `ours` and of `stock` and checks each variable's
+/// gradient agrees within 1e-4; gives our gradients.
+fn assert_same_gradients(op: &str, ours: &Tensor, stock: &Tensor, probe_seed: u64, vars: &[(&Var, &str)]) -> candle_core::backprop::GradStore {
+    let probe = random(ours.dims(), probe_seed);
+    let ours_grads = (ours * &probe).unwrap().sum_all().unwrap().backward().unwrap();
+    let stock_grads = (stock * &probe).unwrap().sum_all().unwrap().backward().unwrap();
+    for (var, what) in vars {
+        let (a, b) = (ours_grads.get(var.as_tensor()).unwrap(), stock_grads.get(var.as_tensor()).unwrap());
+        assert!(max_difference(a, b) < 1e-4, "{op} {what} gradients differ by {}", max_difference(a, b));
+    }
+    ours_grads
+}
+
 #[test]
 fn conv2d_matches_stock_candle_in_values_and_gradients() {
     for &(batch, side, channels, kernel, stride, out_channels, relu) in &[(2, 12, 3, 4, 2, 5, true), (3, 9, 2, 3, 1, 4, false), (70, 17, 1, 8, 4, 6, true)] {
@@ -38,13 +51,7 @@ fn conv2d_matches_stock_candle_in_values_and_gradients() {
         }
         assert!(max_difference(&ours, &stock) < 1e-4, "conv2d values differ");
 
-        let probe = random(ours.dims(), 4);
-        let ours_grads = (&ours * &probe).unwrap().sum_all().unwrap().backward().unwrap();
-        let stock_grads = (&stock * &probe).unwrap().sum_all().unwrap().backward().unwrap();
-        for (var, what) in [(&input, "input"), (&weight, "weight"), (&bias, "bias")] {
-            let (a, b) = (ours_grads.get(var.as_tensor()).unwrap(), stock_grads.get(var.as_tensor()).unwrap());
-            assert!(max_difference(a, b) < 1e-4, "conv2d {what} gradients differ by {}", max_difference(a, b));
-        }
+        assert_same_gradients("conv2d", &ours, &stock, 4, &[(&input, "input"), (&weight, "weight"), (&bias, "bias")]);
     }
 }
 
@@ -104,13 +111,7 @@ fn gru_sequence_matches_a_stock_candle_unroll_in_values_and_gradients() {
     let stock = stock_gru(inputs.as_tensor(), initial.as_tensor(), weight.as_tensor(), &masks, batch, hidden);
     assert!(max_difference(&ours, &stock) < 1e-5, "GRU values differ");
 
-    let probe = random(ours.dims(), 14);
-    let ours_grads = (&ours * &probe).unwrap().sum_all().unwrap().backward().unwrap();
-    let stock_grads = (&stock * &probe).unwrap().sum_all().unwrap().backward().unwrap();
-    for (var, what) in [(&inputs, "inputs"), (&initial, "initial state"), (&weight, "weight")] {
-        let (a, b) = (ours_grads.get(var.as_tensor()).unwrap(), stock_grads.get(var.as_tensor()).unwrap());
-        assert!(max_difference(a, b) < 1e-4, "GRU {what} gradients differ by {}", max_difference(a, b));
-    }
+    let ours_grads = assert_same_gradients("GRU", &ours, &stock, 14, &[(&inputs, "inputs"), (&initial, "initial state"), (&weight, "weight")]);
     // Env 1 forgets its initial state at step 0: no gradient reaches it.
     let initial_grad = ours_grads.get(initial.as_tensor()).unwrap().get(1).unwrap();
     assert_eq!(initial_grad.abs().unwrap().sum_all().unwrap().to_scalar::<f32>().unwrap(), 0.0);
