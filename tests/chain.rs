@@ -2,6 +2,8 @@
 //! hands over, completion is counted in order, the same episode gives the same result, bad
 //! method configs and mismatched checkpoints are clear errors.
 
+mod common;
+
 use std::path::Path;
 
 use m3::chain::{Method, run_episode};
@@ -38,36 +40,20 @@ fn a_bad_method_config_is_a_one_line_error() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// A one-update checkpoint of `skill` with the CPU budget's observation choice (laser + state).
+/// A one-update checkpoint of `configs/skills/{skill}.toml` with the CPU budget's observation
+/// choice (laser + state).
 fn tiny_checkpoint(skill: &str, out: &Path) -> std::path::PathBuf {
-    use m3::rl::config::{DepthChoice, EpisodeSource, TrainConfig};
-    let mut train = TrainConfig { episodes: EpisodeSource::Skill, ..TrainConfig::default() };
-    train.observation.depth = DepthChoice::Laser;
+    let mut train = common::small_train_config(2, 4, 1);
+    train.observation.depth = m3::rl::config::DepthChoice::Laser;
     train.observation.laser_beams = Some(8);
-    train.ppo.num_envs = 2;
-    train.ppo.steps = 4;
-    train.total_steps = 8;
-    train.policy.hidden = 16;
-    train.evaluation.every = 0;
-    train.evaluation.final_episodes = 1;
-    let options = m3::rl::train::TrainOptions {
-        skill_path: skill.into(),
-        skill: m3::task::EnvConfig::from_file(Path::new(skill)).unwrap(),
-        train,
-        seed: 0,
-        out: out.to_path_buf(),
-        resume: false,
-        threads: 2,
-        stop_after: None,
-    };
-    m3::rl::train::train(&options, |_| {}).unwrap();
+    m3::rl::train::train(&common::train_options(skill, train, out, 0), |_| {}).unwrap();
     m3::rl::train::checkpoint_path(out)
 }
 
 #[test]
 fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_one() {
     let dir = std::env::temp_dir().join(format!("m3-learned-{}", std::process::id()));
-    let pick = tiny_checkpoint("configs/skills/pick_mobile.toml", &dir.join("pick"));
+    let pick = tiny_checkpoint("pick_mobile", &dir.join("pick"));
     let good = std::fs::read_to_string("configs/methods/oracle.toml").unwrap();
     let learned = dir.join("learned.toml");
     std::fs::write(&learned, format!("{good}\n[checkpoints]\npick = \"{}\"\n", pick.display())).unwrap();
@@ -78,7 +64,7 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
     assert_eq!(run_episode(&episode, &method, 0).unwrap(), result, "a trained skill acts deterministically");
 
     // A checkpoint of another skill's observations, named for Pick, is refused before anything runs.
-    let reach = tiny_checkpoint("configs/skills/reach_stationary.toml", &dir.join("reach"));
+    let reach = tiny_checkpoint("reach_stationary", &dir.join("reach"));
     let wrong = dir.join("wrong.toml");
     std::fs::write(&wrong, format!("{good}\n[checkpoints]\npick = \"{}\"\n", reach.display())).unwrap();
     let text = Method::from_file(&wrong).err().unwrap().to_string();

@@ -1,10 +1,12 @@
 //! PPO's pieces on real environments: value targets, checkpoints, resuming, determinism, bad
 //! files, and a small control problem that PPO must learn within a fixed budget.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use m3::rl::checkpoint::Checkpoint;
-use m3::rl::config::{EpisodeSource, TrainConfig};
+use m3::rl::config::TrainConfig;
 use m3::rl::rollout::{Rollout, RolloutShape, StepEnd};
 use m3::rl::train::{TrainOptions, build_policy, checkpoint_path, evaluate, train};
 use m3::task::EnvConfig;
@@ -20,20 +22,8 @@ fn reach() -> EnvConfig {
     EnvConfig::from_file(Path::new("configs/skills/reach_stationary.toml")).unwrap()
 }
 
-/// A run small enough for a test: `envs` × `steps` per update, a GRU of 32.
-fn small_config(envs: usize, steps: usize, updates: u64) -> TrainConfig {
-    let mut config = TrainConfig { episodes: EpisodeSource::Skill, checkpoint_every: 1, ..TrainConfig::default() };
-    config.ppo.num_envs = envs;
-    config.ppo.steps = steps;
-    config.total_steps = (envs * steps) as u64 * updates;
-    config.policy.hidden = 32;
-    config.evaluation.every = 0;
-    config.evaluation.final_episodes = 4;
-    config
-}
-
 fn options(config: TrainConfig, out: &Path, seed: u64) -> TrainOptions {
-    TrainOptions { skill_path: "configs/skills/reach_stationary.toml".into(), skill: reach(), train: config, seed, out: out.to_path_buf(), resume: false, threads: 2, stop_after: None }
+    common::train_options("reach_stationary", config, out, seed)
 }
 
 /// Counts the TFRecord records of an event file, checking each length and data CRC.
@@ -83,7 +73,7 @@ fn terminated_and_truncated_steps_get_different_value_targets() {
 #[test]
 fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
     let out = scratch("resume");
-    let config = small_config(4, 8, 4);
+    let config = common::small_train_config(4, 8, 4);
     // Two updates, stopped; then resumed to the end.
     let mut first = options(config.clone(), &out, 7);
     first.stop_after = Some(2);
@@ -149,8 +139,8 @@ fn the_same_seed_gives_the_same_training_run() {
         log.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| ![2, 3].contains(i)).map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",")).collect()
     };
     let (a, b) = (scratch("same-a"), scratch("same-b"));
-    train(&options(small_config(4, 8, 2), &a, 3), |_| {}).unwrap();
-    train(&options(small_config(4, 8, 2), &b, 3), |_| {}).unwrap();
+    train(&options(common::small_train_config(4, 8, 2), &a, 3), |_| {}).unwrap();
+    train(&options(common::small_train_config(4, 8, 2), &b, 3), |_| {}).unwrap();
     assert_eq!(columns_that_are_not_timings(&a), columns_that_are_not_timings(&b));
     let _ = (std::fs::remove_dir_all(&a), std::fs::remove_dir_all(&b));
 }
@@ -165,14 +155,14 @@ fn corrupt_or_mismatched_checkpoints_are_one_line_errors() {
     assert!(message.contains("not a safetensors file") && !message.contains('\n'), "{message}");
 
     // A real checkpoint cut short.
-    train(&options(small_config(2, 4, 1), &out, 1), |_| {}).unwrap();
+    train(&options(common::small_train_config(2, 4, 1), &out, 1), |_| {}).unwrap();
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
     assert!(Checkpoint::load(&path).is_err());
 
     // A whole one, but for a policy of another size.
     std::fs::write(&path, &bytes).unwrap();
-    let mut bigger = small_config(2, 4, 1);
+    let mut bigger = common::small_train_config(2, 4, 1);
     bigger.policy.hidden = 48;
     let env = bigger.environment(&reach()).unwrap();
     let policy = build_policy(&env, &bigger, 0).unwrap();
@@ -189,7 +179,7 @@ fn corrupt_or_mismatched_checkpoints_are_one_line_errors() {
 #[test]
 fn ppo_learns_to_reach_within_a_fixed_budget() {
     let out = scratch("learn");
-    let mut config = small_config(16, 32, 64);
+    let mut config = common::small_train_config(16, 32, 64);
     config.ppo.epochs = 4;
     config.ppo.minibatches = 4;
     config.ppo.learning_rate = 1e-3;

@@ -26,3 +26,25 @@ pub fn run_oracle(env: &mut RearrangeEnv, seed: u64) -> StepResult {
         }
     }
 }
+
+/// A training run small enough for a test, on the skill config's own episodes: `envs` ×
+/// `steps` per update for `updates` updates, a GRU of 32, a checkpoint every update, no periodic
+/// evaluation and a final one of 4 episodes.
+pub fn small_train_config(envs: usize, steps: usize, updates: u64) -> m3::rl::config::TrainConfig {
+    use m3::rl::config::{EpisodeSource, TrainConfig};
+    let mut config = TrainConfig { episodes: EpisodeSource::Skill, checkpoint_every: 1, ..TrainConfig::default() };
+    config.ppo.num_envs = envs;
+    config.ppo.steps = steps;
+    config.total_steps = (envs * steps) as u64 * updates;
+    config.policy.hidden = 32;
+    config.evaluation.every = 0;
+    config.evaluation.final_episodes = 4;
+    config
+}
+
+/// Training `configs/skills/{skill}.toml` with `train` on 2 threads, writing to `out`.
+pub fn train_options(skill: &str, train: m3::rl::config::TrainConfig, out: &Path, seed: u64) -> m3::rl::train::TrainOptions {
+    let skill_path = std::path::PathBuf::from(format!("configs/skills/{skill}.toml"));
+    let skill = EnvConfig::from_file(&skill_path).unwrap();
+    m3::rl::train::TrainOptions { skill_path, skill, train, seed, out: out.to_path_buf(), resume: false, threads: 2, stop_after: None }
+}
