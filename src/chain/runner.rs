@@ -365,12 +365,11 @@ fn run_skill(
     budget: usize,
     watch: &mut Watcher,
 ) -> Result<(&'static str, usize), ChainError> {
-    let navigation = config.subtask.navigation().is_some();
     let mask = config.subtask.gripper_mask();
     let mut been_away = false;
     for taken in 1..=config.max_steps.min(budget) {
         let raw = driver.act(state, renderer.as_deref_mut())?;
-        let action = if navigation { Action::from_discrete(&raw, config.base_scale)? } else { Action::from_normalized(&raw, config.base_scale)? };
+        let action = config.parse_action(&raw)?;
         match state.control_step(&action, mask) {
             Ok(_) => {}
             Err(TaskError::Diverged(_)) => return Ok(("diverged", taken)),
