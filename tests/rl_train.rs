@@ -193,3 +193,22 @@ fn ppo_learns_to_reach_within_a_fixed_budget() {
     assert!(trained.success_rate >= untrained.success_rate + 0.2, "trained {:.2} vs untrained {:.2}", trained.success_rate, untrained.success_rate);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn a_missing_train_split_or_a_malformed_training_config_is_a_one_line_error() {
+    let dir = scratch("bad-config");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut skill = reach();
+    skill.episodes = dir.join("cross_configuration.jsonl.gz");
+    let message = TrainConfig::default().environment(&skill).err().unwrap().to_string();
+    assert!(message.contains("train.jsonl.gz does not exist") && message.contains("generate-episodes") && !message.contains('\n'), "{message}");
+
+    let path = dir.join("train.toml");
+    std::fs::write(&path, "total_steps = 1000\n[ppo]\nnum_envs = 3\nminibatches = 2\n").unwrap();
+    let message = TrainConfig::from_file(&path).err().unwrap().to_string();
+    assert!(message.starts_with(&path.display().to_string()) && message.contains("do not split into 2 minibatches"), "{message}");
+    std::fs::write(&path, "total_step = 1000\n").unwrap();
+    let message = TrainConfig::from_file(&path).err().unwrap().to_string();
+    assert!(message.contains("total_step") && !message.contains('\n'), "{message}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
