@@ -70,11 +70,19 @@ pub struct ReceptacleShape {
     pub half_extents: Vector3<f64>,
     /// The articulation (drawer, door) that must be open to reach in, if any.
     pub container: Option<String>,
+    /// A table top is worked from any side; the other surfaces have a back (a backrest, the
+    /// TV, the wall or the fridge's walls) and are worked from their front (+x).
+    pub open_on_all_sides: bool,
 }
 
 impl ReceptacleShape {
     fn inside(mut self, articulation: &str) -> ReceptacleShape {
         self.container = Some(articulation.to_string());
+        self
+    }
+
+    fn open_on_all_sides(mut self) -> ReceptacleShape {
+        self.open_on_all_sides = true;
         self
     }
 }
@@ -147,6 +155,7 @@ fn receptacle(
             (hi[2] - lo[2]) / 2.0,
         ),
         container: None,
+        open_on_all_sides: false,
     }
 }
 
@@ -351,13 +360,16 @@ impl FurnitureKind {
                     &mut body,
                 );
                 add(legs(hx, hy, top - 0.04, 0.03, DARK_WOOD), &mut body);
-                receptacles.push(receptacle(
-                    name,
-                    name,
-                    Vector3::zeros(),
-                    [-hx + 0.05, -hy + 0.05, top],
-                    [hx - 0.05, hy - 0.05, top + SURFACE_CLEARANCE],
-                ));
+                receptacles.push(
+                    receptacle(
+                        name,
+                        name,
+                        Vector3::zeros(),
+                        [-hx + 0.05, -hy + 0.05, top],
+                        [hx - 0.05, hy - 0.05, top + SURFACE_CLEARANCE],
+                    )
+                    .open_on_all_sides(),
+                );
             }
             FurnitureKind::Chair => {
                 add(

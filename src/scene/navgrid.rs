@@ -15,6 +15,8 @@ use crate::robot::Footprint;
 
 pub const CELL_SIZE: f64 = 0.05;
 pub const ROBOT_RADIUS: f64 = 0.3;
+/// In [`NavGrid::distances_keeping_clear`], how much more a step right at an edge costs.
+const WALL_COST: f64 = 3.0;
 
 /// A cell index (column, row): the cell covers [x0 + col·s, x0 + (col+1)·s) × the same in y.
 pub type Cell = (usize, usize);
@@ -270,10 +272,38 @@ impl NavGrid {
     /// Geodesic distance from the nearest of `sources` to every cell: one multi-source
     /// Dijkstra pass, so a region's distance field costs the same as a point's.
     pub fn distances_from(&self, sources: &[Cell]) -> DistanceField {
-        let mut metres = vec![f64::INFINITY; self.navigable.len()];
+        self.dijkstra(sources, &self.navigable, |_| 1.0)
+    }
+
+    /// How much room the base has: the distance (m, along 8-connected steps) from each cell to
+    /// the nearest cell it may not stand on; 0 on those.
+    pub fn clearance(&self) -> DistanceField {
+        let blocked: Vec<Cell> = (0..self.navigable.len())
+            .filter(|&i| !self.navigable[i])
+            .map(|i| (i % self.cols, i / self.cols))
+            .collect();
+        self.dijkstra(&blocked, &vec![true; self.navigable.len()], |_| 1.0)
+    }
+
+    /// A field for a controller to follow rather than a distance to report: like
+    /// [`Self::distances_from`], but a step into a cell with less than `margin` (m) of
+    /// [`Self::clearance`] costs up to `1 + WALL_COST` times its length, so that the way
+    /// downhill keeps off walls and furniture where there is room. A base that hugs an
+    /// obstacle's edge has its moves refused as soon as its heading drifts over the edge.
+    pub fn distances_keeping_clear(&self, sources: &[Cell], margin: f64) -> DistanceField {
+        let clearance = self.clearance();
+        self.dijkstra(sources, &self.navigable, |cell| {
+            1.0 + WALL_COST * ((margin - clearance.at(cell)) / margin).clamp(0.0, 1.0)
+        })
+    }
+
+    /// Multi-source Dijkstra over the cells marked in `open`, a step into a cell costing its
+    /// length times `cost(cell)` (≥ 1, so that the field never falls below the geodesic).
+    fn dijkstra(&self, sources: &[Cell], open: &[bool], cost: impl Fn(Cell) -> f64) -> DistanceField {
+        let mut metres = vec![f64::INFINITY; open.len()];
         // Distances are non-negative, so their bit patterns order as the numbers do.
         let mut heap = BinaryHeap::new();
-        for &s in sources.iter().filter(|&&s| self.is_navigable(s)) {
+        for &s in sources.iter().filter(|&&s| s.0 < self.cols && s.1 < self.rows && open[self.index(s)]) {
             metres[self.index(s)] = 0.0;
             heap.push(Reverse((0.0f64.to_bits(), s)));
         }
@@ -282,11 +312,12 @@ impl NavGrid {
             if d > metres[self.index(cell)] {
                 continue;
             }
-            for (next, length) in self.moves(cell, &self.navigable) {
+            for (next, length) in self.moves(cell, open) {
                 let j = self.index(next);
-                if d + length < metres[j] {
-                    metres[j] = d + length;
-                    heap.push(Reverse(((d + length).to_bits(), next)));
+                let through = d + length * cost(next);
+                if through < metres[j] {
+                    metres[j] = through;
+                    heap.push(Reverse((through.to_bits(), next)));
                 }
             }
         }

@@ -76,16 +76,31 @@ impl Default for NavigateConfig {
     }
 }
 
+/// How far beyond the nearest cell's distance the region of a target out of `region_radius`'s
+/// reach extends (m).
+pub const REGION_SLACK: f64 = 0.1;
+
 /// The region in front of the fridge (its frame) and of a drawer (its handle's frame) that the
 /// mobile skills start from (hab-m3-facts.md).
 pub const FRIDGE_REGION: [[f64; 2]; 2] = [[1.0, -0.5], [1.8, 0.5]];
 pub const DRAWER_REGION: [[f64; 2]; 2] = [[0.30, -0.35], [0.45, 0.35]];
 
 /// The navigable cells the skill at `receptacle` (around `target`) may start from: inside the
-/// box in front of its container, or within `radius` of the target on an open receptacle.
+/// box in front of its container, or within `radius` of the target on an open receptacle. A
+/// target farther than `radius` from every cell (at the back of the counter or of the sofa's
+/// seat) has the cells within [`REGION_SLACK`] of the nearest's distance as its region instead:
+/// the arm reaches it from there, and a region left empty would leave navigation without a goal.
 pub fn region_cells(apartment: &Apartment, receptacle: &str, target: [f64; 2], radius: f64) -> Vec<Cell> {
     let grid = &apartment.grid;
-    let Some(container) = apartment.container_of(receptacle) else { return grid.cells_within(target[0], target[1], radius) };
+    let Some(container) = apartment.container_of(receptacle) else {
+        let cells = grid.cells_within(target[0], target[1], radius);
+        if !cells.is_empty() {
+            return cells;
+        }
+        let Some(nearest) = grid.nearest_navigable(target[0], target[1]) else { return cells };
+        let [x, y] = grid.center(nearest);
+        return grid.cells_within(target[0], target[1], (x - target[0]).hypot(y - target[1]) + REGION_SLACK);
+    };
     let [min, max] = match container.shape.kind {
         ArticulationKind::Door => FRIDGE_REGION,
         ArticulationKind::Drawer => DRAWER_REGION,

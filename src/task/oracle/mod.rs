@@ -121,25 +121,23 @@ fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
 }
 
 /// The normalized (linear, angular) command that follows `field` downhill from `base`: head
-/// for the lowest navigable cell within two cells, turning first when it lies far off the
+/// for the farthest of the next [`LOOKAHEAD_CELLS`] cells of the way down that is in a straight
+/// free line (the cell underneath once at the bottom), turning first when it lies far off the
 /// heading, backing up (at half speed) when it lies more than `reverse_beyond` (rad) off the
 /// heading. `None` off the grid.
 fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose, reverse_beyond: f64) -> Option<(f64, f64)> {
     let here = grid.cell_at(base.x, base.y)?;
-    let mut best = (field.at(here), here);
-    for dr in -2isize..=2 {
-        for dc in -2isize..=2 {
-            let (c, r) = (here.0 as isize + dc, here.1 as isize + dr);
-            if c < 0 || r < 0 || c as usize >= grid.cols || r as usize >= grid.rows {
-                continue;
-            }
-            let cell = (c as usize, r as usize);
-            if grid.is_navigable(cell) && field.at(cell) < best.0 {
-                best = (field.at(cell), cell);
-            }
+    let mut way = vec![here];
+    while way.len() <= LOOKAHEAD_CELLS {
+        let last = *way.last().expect("the way starts here");
+        match lowest_neighbour(grid, field, last) {
+            Some(next) if field.at(next) < field.at(last) => way.push(next),
+            _ => break,
         }
     }
-    let [tx, ty] = grid.center(best.1);
+    let in_sight = |cell: &&crate::scene::Cell| line_is_free(grid, [base.x, base.y], grid.center(**cell));
+    let aim = way.iter().skip(1).rev().find(in_sight).unwrap_or(&way[way.len().min(2) - 1]);
+    let [tx, ty] = grid.center(*aim);
     let heading = wrap_angle((ty - base.y).atan2(tx - base.x) - base.yaw);
     // A target well behind: back up to it rather than turn around.
     if heading.abs() > reverse_beyond {
@@ -149,6 +147,45 @@ fn follow_field(grid: &NavGrid, field: &DistanceField, base: BasePose, reverse_b
     let linear = if heading.abs() < 0.6 { (heading.cos() * 2.0 - 1.0).clamp(0.0, 1.0) } else { 0.0 };
     Some((linear, (heading * 2.0).clamp(-1.0, 1.0)))
 }
+
+/// How many cells of the way downhill [`follow_field`] looks ahead (0.4 m).
+const LOOKAHEAD_CELLS: usize = 8;
+
+/// The navigable 8-neighbour of `cell` lowest on `field`.
+fn lowest_neighbour(grid: &NavGrid, field: &DistanceField, cell: crate::scene::Cell) -> Option<crate::scene::Cell> {
+    let (c, r) = (cell.0 as isize, cell.1 as isize);
+    (-1isize..=1)
+        .flat_map(|dr| (-1isize..=1).map(move |dc| (c + dc, r + dr)))
+        .filter(|&(nc, nr)| (nc, nr) != (c, r) && nc >= 0 && nr >= 0)
+        .map(|(nc, nr)| (nc as usize, nr as usize))
+        .filter(|&n| grid.is_navigable(n))
+        .min_by(|&a, &b| field.at(a).total_cmp(&field.at(b)))
+}
+
+/// Whether the straight line from `from` to `to` (world x, y) stays on navigable cells,
+/// checked every 2.5 cm.
+fn line_is_free(grid: &NavGrid, from: [f64; 2], to: [f64; 2]) -> bool {
+    let (dx, dy) = (to[0] - from[0], to[1] - from[1]);
+    let samples = ((dx.hypot(dy) / 0.025).ceil() as usize).max(1);
+    (1..=samples).all(|i| {
+        let t = i as f64 / samples as f64;
+        crate::robot::Footprint::is_free(grid, from[0] + dx * t, from[1] + dy * t)
+    })
+}
+
+/// Whether a base on a cell stands in front of the work receptacle's furniture (its +x side),
+/// where the arm does not reach over a chair's back or past a TV; any cell at a table, whose
+/// top is open on all sides. The oracles stand there where the grid allows.
+fn in_front_of_work(s: &EnvState) -> impl Fn(&crate::scene::Cell) -> bool + '_ {
+    let front = s.apartment.receptacle(&s.work_receptacle).filter(|r| !r.shape.open_on_all_sides).map(|r| r.body_frame);
+    move |cell| {
+        let [x, y] = s.grid.center(*cell);
+        front.is_none_or(|f| f.inverse_transform_point(&nalgebra::Point3::new(x, y, 0.0)).x > 0.0)
+    }
+}
+
+/// The clearance (m) under which the fields the base follows make a cell dearer.
+const KEEP_CLEAR: f64 = 0.25;
 
 /// Beyond this angle off the heading (rad), a target is best reached backwards.
 const REVERSE_BEYOND: f64 = 2.4;

@@ -3,9 +3,10 @@
 //! A base the grid stops (against a corner it cannot cut) backs up turning for a few steps,
 //! then follows the field again.
 
-use super::{REVERSE_BEYOND, follow_field, stood_still, turn_toward};
+use super::{KEEP_CLEAR, REVERSE_BEYOND, follow_field, in_front_of_work, stood_still, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
 use crate::task::navigate::NavigateConfig;
+use crate::scene::DistanceField;
 use crate::task::state::EnvState;
 
 /// After this many driving steps without moving, back up turning for so many steps.
@@ -20,11 +21,16 @@ pub struct NavigateOracle {
     last: Option<(crate::robot::BasePose, usize)>,
     stalls: usize,
     escape: usize,
+    /// The field the base follows, made at the first step: to the goal's cells in front of the
+    /// furniture where there are any (the skill that follows works from there; `true`), else
+    /// to all of them, kept clear of walls (see
+    /// [`crate::scene::NavGrid::distances_keeping_clear`]).
+    steering: Option<(DistanceField, bool)>,
 }
 
 impl NavigateOracle {
     pub fn new(config: NavigateConfig) -> NavigateOracle {
-        NavigateOracle { config, last: None, stalls: 0, escape: 0 }
+        NavigateOracle { config, last: None, stalls: 0, escape: 0, steering: None }
     }
 
     /// The discrete action for the current state.
@@ -47,12 +53,20 @@ impl NavigateOracle {
         action
     }
 
-    fn navigate(&self, s: &EnvState, base: crate::robot::BasePose) -> usize {
+    fn navigate(&mut self, s: &EnvState, base: crate::robot::BasePose) -> usize {
         let Some(field) = &s.goal_field else { return NAV_STOP };
-        // Drive until well inside the goal: a cell of the region, or half the point goal's radius.
-        let arrived = s.geodesic_to_goal() <= (self.config.success_distance / 2.0).min(0.05);
+        let (steering, front_only) = self.steering.get_or_insert_with(|| {
+            let goal: Vec<_> = s.grid.navigable_cells().filter(|&c| field.at(c) == 0.0).collect();
+            let front: Vec<_> = goal.iter().copied().filter(in_front_of_work(s)).collect();
+            let front_only = !front.is_empty();
+            (s.grid.distances_keeping_clear(if front_only { &front } else { &goal }, KEEP_CLEAR), front_only)
+        });
+        // Drive until well inside the goal: a cell of the region, or half the point goal's radius
+        // (in front, where that was the aim).
+        let in_front = !*front_only || s.grid.cell_at(base.x, base.y).is_some_and(|c| in_front_of_work(s)(&c));
+        let arrived = in_front && s.geodesic_to_goal() <= (self.config.success_distance / 2.0).min(0.05);
         if !arrived {
-            return follow_field(&s.grid, field, base, REVERSE_BEYOND).map_or(NAV_STOP, |(linear, angular)| closest_action(linear, angular));
+            return follow_field(&s.grid, steering, base, REVERSE_BEYOND).map_or(NAV_STOP, |(linear, angular)| closest_action(linear, angular));
         }
         if s.angle_to_goal() > self.config.success_angle / 2.0 {
             let facing = (s.goal.y - base.y).atan2(s.goal.x - base.x);

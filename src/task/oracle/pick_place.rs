@@ -12,7 +12,7 @@
 
 use nalgebra::Vector3;
 
-use super::{MAX_STALLS, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
+use super::{KEEP_CLEAR, MAX_STALLS, in_front_of_work, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -216,21 +216,14 @@ impl PickPlaceOracle {
                 let [x, y] = grid.center(*c);
                 (x - object.x).hypot(y - object.y)
             };
-            // Stand in front of the furniture (its +x side), not behind a chair's back or a TV,
-            // where the grid allows.
-            let front = s.apartment.receptacle(&s.work_receptacle).map(|r| r.body_frame);
-            let in_front = |c: &Cell| {
-                let [x, y] = grid.center(*c);
-                front.is_none_or(|f| f.inverse_transform_point(&nalgebra::Point3::new(x, y, 0.0)).x > 0.0)
-            };
             let near: Vec<Cell> = grid.cells_within(object.x, object.y, 2.5);
-            let preferred: Vec<Cell> = near.iter().copied().filter(in_front).collect();
+            let preferred: Vec<Cell> = near.iter().copied().filter(in_front_of_work(s)).collect();
             let candidates = if preferred.is_empty() { near } else { preferred };
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
             let standoff = if shelf_front(s).is_some() { SHELF_STANDOFF } else { STANDOFF };
             let radii = standoff.start.max(closest)..standoff.end.max(closest + STANDOFF_WIDTH);
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
-            (grid.distances_from(&ring), radii, ring)
+            (grid.distances_keeping_clear(&ring, KEEP_CLEAR), radii, ring)
         })
     }
 
