@@ -370,3 +370,51 @@ fn regions_in_front_of_the_fridge_and_a_drawer_are_boxes_in_their_frames() {
         assert!(apartment.grid.cell_at(ahead.x, ahead.y).is_some_and(|c| apartment.grid.is_navigable(c)), "{name}");
     }
 }
+
+#[test]
+fn clearance_counts_the_room_to_the_nearest_blocked_cell_and_the_kept_clear_field_charges_for_edges() {
+    // 11 × 7 cells, column 0 blocked: a cell's clearance is its distance from column 0.
+    let (cols, rows) = (11, 7);
+    let clear: Vec<bool> = (0..rows * cols).map(|i| i % cols != 0).collect();
+    let grid = NavGrid::from_clear_cells([0.0, 0.0], cols, rows, clear);
+    let cell = 0.05;
+    let clearance = grid.clearance();
+    assert_eq!(clearance.at((0, 3)), 0.0);
+    for c in 1..cols {
+        assert!((clearance.at((c, 3)) - c as f64 * cell).abs() < 1e-9, "column {c}: {}", clearance.at((c, 3)));
+    }
+    // Toward a source at the far end, a margin of 0.1 m: only column 1 (0.05 m of room) costs
+    // more, 1 + 3 × (0.1 − 0.05) / 0.1 = 2.5 times its length.
+    let margin = 0.1;
+    let kept = grid.distances_keeping_clear(&[(10, 3)], margin);
+    let geodesic = grid.distances_from(&[(10, 3)]);
+    assert!((kept.at((5, 3)) - geodesic.at((5, 3))).abs() < 1e-9, "roomy cells cost their length");
+    assert!((kept.at((1, 3)) - (8.0 * cell + 2.5 * cell)).abs() < 1e-9, "{}", kept.at((1, 3)));
+    for r in 0..rows {
+        for c in 1..cols {
+            assert!(kept.at((c, r)) >= geodesic.at((c, r)) - 1e-12, "never below the geodesic");
+        }
+    }
+}
+
+#[test]
+fn a_target_out_of_the_region_radius_reach_gets_the_cells_nearest_to_it() {
+    use m3::task::navigate::{REGION_SLACK, region_cells};
+    let apartment = Apartment::new(0, 0).unwrap();
+    let grid = &apartment.grid;
+    let table = apartment.receptacle("table1").unwrap().surface_center();
+    let target = [table.x, table.y];
+    let distance = |c: &m3::scene::Cell| {
+        let [x, y] = grid.center(*c);
+        (x - target[0]).hypot(y - target[1])
+    };
+    // The table's middle is farther than 0.3 m from every cell: the radius alone finds none.
+    assert!(grid.cells_within(target[0], target[1], 0.3).is_empty());
+    let region = region_cells(&apartment, "table1", target, 0.3);
+    let nearest = grid.navigable_cells().map(|c| distance(&c)).fold(f64::INFINITY, f64::min);
+    assert!(!region.is_empty());
+    assert!(region.iter().all(|c| distance(c) <= nearest + REGION_SLACK + 1e-9));
+    assert!(region.iter().any(|c| (distance(c) - nearest).abs() < 1e-9), "the nearest cell is in it");
+    // Within reach, the radius decides as before.
+    assert_eq!(region_cells(&apartment, "table1", target, 0.8), grid.cells_within(target[0], target[1], 0.8));
+}
