@@ -418,3 +418,37 @@ fn a_target_out_of_the_region_radius_reach_gets_the_cells_nearest_to_it() {
     // Within reach, the radius decides as before.
     assert_eq!(region_cells(&apartment, "table1", target, 0.8), grid.cells_within(target[0], target[1], 0.8));
 }
+
+#[test]
+fn inverse_kinematics_holds_a_joint_at_its_limit_and_moves_the_others() {
+    let robot = fetch();
+    let model = Arc::new(Model::from_xml_string(&robot.standalone_mjcf().unwrap()).unwrap());
+    let arm = Robot::bind(&model, &robot).unwrap();
+    let mut data = Data::new(&model).unwrap();
+    arm.reset_to_rest(&mut data).unwrap();
+    // The shoulder lift (joint 1) at its lower limit, −1.221 rad: raising the hand would push
+    // it further.
+    let mut q = arm.rest_pose().to_vec();
+    let to_limit = -1.221 - q[1];
+    q[1] = -1.221;
+    arm.set_arm(&mut data, &q);
+    let mut deltas = [0.0; 7];
+    deltas[1] = to_limit - 0.1;
+    arm.add_to_arm_targets(&mut data, &deltas);
+    assert!((arm.arm_targets(&data)[1] + 1.221).abs() < 1e-9, "the target is clamped at the limit");
+    data.forward().unwrap();
+    let up = nalgebra::Vector3::new(0.0, 0.0, 0.02);
+    let dq = arm.inverse_kinematics_step(&data, up, 0.05).unwrap();
+    assert_eq!(dq[1], 0.0, "the joint at its limit is held: {dq:?}");
+    let moved = arm.arm_jacobian(&data).unwrap() * nalgebra::SVector::<f64, 7>::from_column_slice(&dq);
+    assert!(moved.z > 0.5 * up.z, "the other joints still raise the hand: {moved:?}");
+    // Away from the limit the same step uses the shoulder too.
+    arm.set_arm(&mut data, arm.rest_pose());
+    arm.add_to_arm_targets(&mut data, &{
+        let mut back = [0.0; 7];
+        back[1] = -to_limit + 0.1;
+        back
+    });
+    data.forward().unwrap();
+    assert_ne!(arm.inverse_kinematics_step(&data, up, 0.05).unwrap()[1], 0.0);
+}

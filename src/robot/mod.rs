@@ -251,10 +251,38 @@ impl Robot {
     /// least squares on the Jacobian: dq = Jᵀ (J Jᵀ + λ² I)⁻¹ error.
     pub fn inverse_kinematics_step(&self, data: &Data, error: Vector3<f64>, damping: f64) -> Result<[f64; 7], MujocoError> {
         let j = self.arm_jacobian(data)?;
-        let jjt = j * j.transpose() + nalgebra::Matrix3::identity() * damping * damping;
-        let inverse = jjt.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
-        let dq = j.transpose() * inverse * error;
-        Ok(std::array::from_fn(|i| dq[i]))
+        Ok(self.least_squares_within_limits(data, nalgebra::DMatrix::from_fn(3, 7, |r, c| j[(r, c)]), nalgebra::DVector::from_column_slice(error.as_slice()), damping))
+    }
+
+    /// The damped least-squares step dq = Jᵀ (J Jᵀ + λ² I)⁻¹ target over the arm joints free to
+    /// move: a joint whose PD target sits at a limit and that the step would push past it is
+    /// held (its column dropped) and the step solved again, so that the other joints make up
+    /// for it rather than the step being lost to the limit's clamp (from the rest pose the
+    /// shoulder lift sits 0.09 rad from its limit).
+    fn least_squares_within_limits(&self, data: &Data, j: nalgebra::DMatrix<f64>, target: nalgebra::DVector<f64>, damping: f64) -> [f64; 7] {
+        const AT_LIMIT: f64 = 1e-3;
+        let targets = self.arm_targets(data);
+        let mut held = [false; 7];
+        loop {
+            let mut free = j.clone();
+            for (col, _) in held.iter().enumerate().filter(|(_, h)| **h) {
+                free.column_mut(col).fill(0.0);
+            }
+            let rows = j.nrows();
+            let jjt = &free * free.transpose() + nalgebra::DMatrix::identity(rows, rows) * damping * damping;
+            let inverse = jjt.try_inverse().unwrap_or_else(|| nalgebra::DMatrix::zeros(rows, rows));
+            let dq = free.transpose() * inverse * &target;
+            let pushed = |i: usize| {
+                self.arm_limits[i].is_some_and(|(lo, hi)| (targets[i] <= lo + AT_LIMIT && dq[i] < 0.0) || (targets[i] >= hi - AT_LIMIT && dq[i] > 0.0))
+            };
+            let newly: Vec<usize> = (0..7).filter(|&i| !held[i] && pushed(i)).collect();
+            if newly.is_empty() {
+                return std::array::from_fn(|i| dq[i]);
+            }
+            for i in newly {
+                held[i] = true;
+            }
+        }
     }
 
     /// Like [`Robot::inverse_kinematics_step`], also turning the gripper's forward axis (the
@@ -277,11 +305,8 @@ impl Robot {
         });
         let forward = self.end_effector(data)?.rotation * Vector3::x();
         let turn = forward.cross(&pointing) * weight;
-        let target = nalgebra::Vector6::new(error.x, error.y, error.z, turn.x, turn.y, turn.z);
-        let jjt = j * j.transpose() + nalgebra::Matrix6::identity() * damping * damping;
-        let inverse = jjt.try_inverse().unwrap_or_else(nalgebra::Matrix6::zeros);
-        let dq = j.transpose() * inverse * target;
-        Ok(std::array::from_fn(|i| dq[i]))
+        let target = nalgebra::DVector::from_column_slice(&[error.x, error.y, error.z, turn.x, turn.y, turn.z]);
+        Ok(self.least_squares_within_limits(data, nalgebra::DMatrix::from_fn(6, 7, |r, c| j[(r, c)]), target, damping))
     }
 
     /// The base pose (as of the last forward or step).

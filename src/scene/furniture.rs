@@ -115,6 +115,9 @@ pub struct FurnitureModel {
     pub articulations: Vec<ArticulationShape>,
 }
 
+/// The front of the fridge's body in its frame (m along +x); the door closes against it.
+pub const FRIDGE_FRONT: f64 = 0.375;
+
 const WOOD: &str = "0.62 0.45 0.3 1";
 const DARK_WOOD: &str = "0.4 0.28 0.18 1";
 const WHITE: &str = "0.92 0.92 0.9 1";

@@ -6,17 +6,21 @@
 //! lift 20 cm, back the base away (mobile), move in a straight line to the rest position, then
 //! match the rest pose joint by joint.
 //!
-//! A fridge shelf has a shelf above it: there the base stands 0.85–1.1 m off, and the hand comes
-//! in level from the front (from 25 cm out), the gripper turning to point in, and leaves the
-//! same way, lifting only 3 cm. (This works poorly yet: the wrist meets the shelf above.)
+//! A fridge shelf has a shelf above it, and the arm's rest pose holds the forearm at the top
+//! shelf's height 0.56 m ahead of the base: there the base stands 0.65–0.85 m off the fridge's
+//! front, across from the object, the arm turning the gripper to point in and 0.5 rad down on
+//! the way; the hand lines up with the target 10 cm outside the front, then goes straight in,
+//! the base driving closer while the target is out of the arm's comfortable reach; it grasps
+//! within 10 cm (going on would push the object along the shelf) and leaves the same way,
+//! lifted 3 cm, the base backing off.
 
 use nalgebra::Vector3;
 
-use super::{KEEP_CLEAR, MAX_STALLS, in_front_of_work, REVERSE_BEYOND, StancePlan, drive_straight, follow_field, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
+use super::{KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Cell, DistanceField};
+use crate::scene::{Cell, DistanceField, FRIDGE_FRONT};
 
 /// Where the base should stand, from the object (m, in the plane): this close, or where the
 /// grid lets it come closest and up to a quarter metre beyond.
@@ -24,10 +28,24 @@ const STANDOFF: std::ops::Range<f64> = 0.55..0.8;
 const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
-/// In a fridge: stand this far off, come in level from this far out, lift this little.
-const SHELF_STANDOFF: std::ops::Range<f64> = 0.85..1.1;
-const SHELF_HOVER: f64 = 0.25;
+/// At a fridge shelf: stand this far (m) off the fridge's front, within this much of the
+/// target's side-to-side position; line the hand up this far outside the front, pointing as
+/// [`SHELF_PITCH`] says within this much (rad); drive in while the target lies farther than this
+/// from the base (in the plane), the base at this normalized speed; Pick grasps once the hand is
+/// this close to the object; lift this little, and take the hand out within so many steps.
+const SHELF_STANCE: std::ops::Range<f64> = 0.65..0.85;
+const SHELF_STANCE_SIDEWAYS: f64 = 0.15;
+const SHELF_ENTRY: f64 = 0.1;
+const LEVEL: f64 = 0.2;
+const SHELF_REACH: f64 = 0.9;
+const SHELF_DRIVE: f32 = 0.3;
+const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
+const MAX_LEAVE_STEPS: usize = 60;
+/// At a fridge shelf the gripper points in and this much down (rad): the wrist then stays below
+/// the shelf above, and the arm turns less from its rest pose (the gripper pointing down and
+/// back) than to level, which it begins to do while the base drives to the fridge.
+const SHELF_PITCH: f64 = 0.5;
 /// Lift a grasped object (or the emptied gripper) this much before going back to rest, trying
 /// for at most so many steps.
 const LIFT: f64 = 0.2;
@@ -47,10 +65,53 @@ const FACING: f64 = 0.15;
 /// Grasp once the end-effector is this close to its aim (m).
 const CLOSE_ENOUGH: f64 = 0.04;
 
-/// When the skill works at a fridge shelf, the fridge's outward direction (level, world frame).
-fn shelf_front(s: &EnvState) -> Option<Vector3<f64>> {
-    let container = s.apartment.container_of(&s.work_receptacle)?;
-    (container.shape.kind == crate::scene::ArticulationKind::Door).then(|| container.furniture_frame.rotation * Vector3::x())
+/// The fridge whose shelf the skill works at, in its frame (+x out of its front).
+struct Shelf {
+    frame: nalgebra::Isometry3<f64>,
+}
+
+impl Shelf {
+    fn of(s: &EnvState) -> Option<Shelf> {
+        let container = s.apartment.container_of(&s.work_receptacle)?;
+        (container.shape.kind == crate::scene::ArticulationKind::Door).then_some(Shelf { frame: container.furniture_frame })
+    }
+
+    /// The fridge's outward direction (level, world frame).
+    fn out(&self) -> Vector3<f64> {
+        self.frame.rotation * Vector3::x()
+    }
+
+    fn local(&self, p: Vector3<f64>) -> nalgebra::Point3<f64> {
+        self.frame.inverse_transform_point(&nalgebra::Point3::from(p))
+    }
+
+    /// Where the gripper points at the shelf: in, and [`SHELF_PITCH`] down.
+    fn pointing(&self) -> Vector3<f64> {
+        pitched_down(-self.out())
+    }
+
+    /// How far (m) `p` lies outside the fridge's front (negative inside).
+    fn outside(&self, p: Vector3<f64>) -> f64 {
+        self.local(p).x - FRIDGE_FRONT
+    }
+
+    /// The point [`SHELF_ENTRY`] outside the front, level with `p` and across from it, where
+    /// the hand lines up before going in.
+    fn entry(&self, p: Vector3<f64>) -> Vector3<f64> {
+        let local = self.local(p);
+        (self.frame * nalgebra::Point3::new(FRIDGE_FRONT + SHELF_ENTRY, local.y, local.z)).coords
+    }
+
+    /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, across from `target`.
+    fn is_stance(&self, x: f64, y: f64, target: Vector3<f64>) -> bool {
+        let (base, target) = (self.local(Vector3::new(x, y, 0.0)), self.local(target));
+        SHELF_STANCE.contains(&(base.x - FRIDGE_FRONT)) && (base.y - target.y).abs() <= SHELF_STANCE_SIDEWAYS
+    }
+}
+
+/// The level unit vector `forward` turned [`SHELF_PITCH`] down.
+fn pitched_down(forward: Vector3<f64>) -> Vector3<f64> {
+    forward * SHELF_PITCH.cos() - Vector3::z() * SHELF_PITCH.sin()
 }
 
 /// Which subtask an oracle does.
@@ -63,8 +124,9 @@ pub enum OracleTask {
 #[derive(Debug, Clone)]
 pub struct PickPlaceOracle {
     task: OracleTask,
-    /// The standoff ring's geodesic field and its radii, made at the first drive.
-    field: Option<(DistanceField, std::ops::Range<f64>, Vec<Cell>)>,
+    /// The cells the base should stand on (a ring at the standoff distance, or the stance in
+    /// front of a fridge) and their field, made at the first drive.
+    field: Option<(DistanceField, Vec<Cell>)>,
     /// The straight drive to the ring (mobile), planned once the ring is known; `None` inside
     /// when no ring cell lies in a straight line.
     plan: Option<Option<StancePlan>>,
@@ -73,21 +135,45 @@ pub struct PickPlaceOracle {
     stalls: usize,
     /// The base stalled on its way to the ring: it works from where it stands.
     stranded: bool,
-    /// The end-effector has been over the object, so it may descend.
+    /// The end-effector has been over the object (in front of the shelf, level), so it may
+    /// descend (go in).
     hovered: bool,
     /// Where to lift the held object to before going back to rest, and whether it got there.
     lift: Option<Vector3<f64>>,
     lifted: bool,
     lift_steps: usize,
+    /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
+    leave_steps: usize,
+    left_shelf: bool,
     back_steps: usize,
     carry_steps: usize,
-    /// Whether the base may move (the mobile variant) or must stay (stationary).
-    mobile: bool,
+    /// The base's speed scale (0 for the stationary variant: the base must stay).
+    base_scale: f64,
 }
 
 impl PickPlaceOracle {
-    pub fn new(task: OracleTask, mobile: bool) -> PickPlaceOracle {
-        PickPlaceOracle { task, field: None, plan: None, last_base: None, stalls: 0, stranded: false, hovered: false, lift: None, lifted: false, lift_steps: 0, back_steps: 0, carry_steps: 0, mobile }
+    pub fn new(task: OracleTask, base_scale: f64) -> PickPlaceOracle {
+        PickPlaceOracle {
+            task,
+            field: None,
+            plan: None,
+            last_base: None,
+            stalls: 0,
+            stranded: false,
+            hovered: false,
+            lift: None,
+            lifted: false,
+            lift_steps: 0,
+            leave_steps: 0,
+            left_shelf: false,
+            back_steps: 0,
+            carry_steps: 0,
+            base_scale,
+        }
+    }
+
+    fn mobile(&self) -> bool {
+        self.base_scale > 0.0
     }
 
     /// The action for the current state.
@@ -99,18 +185,24 @@ impl PickPlaceOracle {
         if done_with_object { self.return_to_rest(s) } else { self.work(s) }
     }
 
-    /// Lift (the held object, or the emptied gripper) clear of the furniture, back away, then
-    /// back to rest: in a straight line, then joint by joint.
+    /// Lift (the held object, or the emptied gripper) clear of the furniture (out of the
+    /// fridge), back away, then back to rest: in a straight line, then joint by joint.
     fn return_to_rest(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
         let action = [0.0f32; ACTION_DIM];
         let data = s.data();
-        let lift = *self.lift.get_or_insert_with(|| {
-            let up = match shelf_front(s) {
-                Some(out) => out * SHELF_HOVER + Vector3::new(0.0, 0.0, SHELF_LIFT),
-                None => Vector3::new(0.0, 0.0, LIFT),
-            };
-            s.ee_position() + up
-        });
+        if !self.left_shelf {
+            match Shelf::of(s) {
+                Some(shelf) => {
+                    if let Some(action) = self.leave_shelf(s, &shelf) {
+                        return action;
+                    }
+                    // Out of the fridge: no lift.
+                    (self.lift, self.lifted) = (Some(s.ee_position()), true);
+                }
+                None => self.left_shelf = true,
+            }
+        }
+        let lift = *self.lift.get_or_insert_with(|| s.ee_position() + Vector3::new(0.0, 0.0, LIFT));
         if !self.lifted {
             let error = lift - s.ee_position();
             self.lift_steps += 1;
@@ -121,7 +213,7 @@ impl PickPlaceOracle {
             }
         }
         // Back away from the furniture (mobile), so that the object clears it at rest height.
-        if self.mobile {
+        if self.mobile() {
             if let Ok(base) = s.robot.base_pose(data) {
                 if (lift.x - base.x).hypot(lift.y - base.y) < BACK_OFF && self.back_steps < MAX_BACK_STEPS {
                     self.back_steps += 1;
@@ -144,7 +236,30 @@ impl PickPlaceOracle {
         toward_rest_pose(s)
     }
 
-    /// Go to where the object is (Pick) or goes (Place), reach from above, grasp or release.
+    /// Takes the hand out of the fridge the way it came: lifted [`SHELF_LIFT`] (at most a
+    /// quarter of the steps), then level out to the entry point, the base backing off (mobile)
+    /// and the arm aiming from where the base takes the hand. `None` once out.
+    fn leave_shelf(&mut self, s: &EnvState, shelf: &Shelf) -> Option<[f32; ACTION_DIM]> {
+        let ee = s.ee_position();
+        let raised = *self.lift.get_or_insert(ee + Vector3::new(0.0, 0.0, SHELF_LIFT));
+        self.leave_steps += 1;
+        if shelf.outside(ee) >= SHELF_ENTRY - CLOSE_ENOUGH || self.leave_steps > MAX_LEAVE_STEPS {
+            self.left_shelf = true;
+            return None;
+        }
+        if !self.lifted && (raised - ee).norm() > 0.01 && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
+            return Some(reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]));
+        }
+        self.lifted = true;
+        let base = [if self.mobile() { -SHELF_DRIVE } else { 0.0 }, 0.0];
+        let from = carried_by_base(s, self.base_scale, base);
+        let mut action = reach_pointing(s, shelf.entry(raised) - from, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]);
+        action[0] = base[0];
+        Some(action)
+    }
+
+    /// Go to where the object is (Pick) or goes (Place), reach from above (from the front,
+    /// at a fridge shelf), grasp or release.
     fn work(&mut self, s: &EnvState) -> [f32; ACTION_DIM] {
         let mut action = [0.0f32; ACTION_DIM];
         let data = s.data();
@@ -161,12 +276,13 @@ impl PickPlaceOracle {
             self.stalls = 0;
         }
         self.stranded |= self.stalls >= 2 * MAX_STALLS;
-        if self.mobile && !self.stranded && !self.in_ring(s, base, object) {
+        // Once the hand is on its way in, the base stays (or carries it in).
+        if self.mobile() && !self.stranded && !self.hovered && !self.in_ring(s, base, object) {
             // Straight to the ring cell reached soonest (turns included), else along the
             // ring's geodesic field.
             let field = &self.field;
             let plan = self.plan.get_or_insert_with(|| {
-                let cells = field.as_ref().map_or(&[][..], |f| &f.2[..]);
+                let cells = field.as_ref().map_or(&[][..], |f| &f.1[..]);
                 let facing = |x: f64, y: f64| (object.y - y).atan2(object.x - x);
                 plan_straight_approach(s, base, cells, facing, FACING, |_, _| true)
             });
@@ -177,39 +293,65 @@ impl PickPlaceOracle {
                 }
                 None => self.drive(s, base, object, &mut action),
             }
-            return action;
+            return turning_to_shelf_pointing(s, base, action);
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
-        if self.mobile && facing.abs() > FACING {
+        if self.mobile() && !self.hovered && facing.abs() > FACING {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
-            return action;
+            return turning_to_shelf_pointing(s, base, action);
         }
-        let shelf = shelf_front(s);
-        let hover = object + shelf.map_or(Vector3::new(0.0, 0.0, HOVER), |out| out * SHELF_HOVER + Vector3::new(0.0, 0.0, 0.03));
+        if let Some(shelf) = Shelf::of(s) {
+            return self.work_at_shelf(s, &shelf, base, object);
+        }
+        let hover = object + Vector3::new(0.0, 0.0, HOVER);
         if (hover - s.ee_position()).norm() < CLOSE_ENOUGH {
             self.hovered = true;
         }
-        let above = match (self.task, shelf) {
-            (OracleTask::Pick, None) => ABOVE,
-            (OracleTask::Pick, Some(_)) => 0.02,
-            (OracleTask::Place, _) => PLACE_ABOVE,
-        };
+        let above = if self.task == OracleTask::Pick { ABOVE } else { PLACE_ABOVE };
         let aim = if self.hovered { object + Vector3::new(0.0, 0.0, above) } else { hover };
         let error = aim - s.ee_position();
         if self.hovered && error.norm() < CLOSE_ENOUGH {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
-        // Into a fridge shelf, the gripper level and pointing in, so that the wrist stays below the
-        // shelf above.
-        match shelf {
-            Some(out) => reach_pointing(s, error, -out).unwrap_or(action),
-            None => reach(s, error).unwrap_or(action),
-        }
+        reach(s, error).unwrap_or(action)
     }
 
-    /// The radii of the ring the base should stand in, its cells and its distance field.
-    fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, std::ops::Range<f64>, Vec<Cell>) {
+    /// At a fridge shelf: line the hand up level in front of the object, pointing in, then go
+    /// straight in (the base driving closer while the object is out of reach, the arm aiming
+    /// from where the base takes the hand), grasp or release.
+    fn work_at_shelf(&mut self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> [f32; ACTION_DIM] {
+        let mut action = [0.0f32; ACTION_DIM];
+        let above = if self.task == OracleTask::Pick { SHELF_LIFT } else { PLACE_ABOVE };
+        let aim = object + Vector3::new(0.0, 0.0, above);
+        let inward = shelf.pointing();
+        let ee = s.ee_position();
+        if !self.hovered {
+            let entry = shelf.entry(aim);
+            let level = s.robot.end_effector(s.data()).map_or(f64::INFINITY, |e| (e.rotation * Vector3::x()).angle(&inward));
+            if (entry - ee).norm() >= CLOSE_ENOUGH || level > LEVEL {
+                return reach_pointing(s, entry - ee, inward).unwrap_or(action);
+            }
+            self.hovered = true;
+        }
+        // Pick as soon as the object is well within the grasp's reach: going on, the hand would
+        // push it along the shelf.
+        let grasp_at = if self.task == OracleTask::Pick { SHELF_GRASP } else { CLOSE_ENOUGH };
+        if (aim - ee).norm() < grasp_at {
+            action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
+            return action;
+        }
+        let far = (aim.x - base.x).hypot(aim.y - base.y) > SHELF_REACH;
+        let drive = [if self.mobile() && far { SHELF_DRIVE } else { 0.0 }, 0.0];
+        let from = carried_by_base(s, self.base_scale, drive);
+        action = reach_pointing(s, aim - from, inward).unwrap_or(action);
+        action[0] = drive[0];
+        action
+    }
+
+    /// The cells the base should stand on and their field: in front of the fridge across from
+    /// the object (at a shelf), else the ring at the standoff distance from it.
+    fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, Vec<Cell>) {
         self.field.get_or_insert_with(|| {
             let grid = &s.grid;
             let planar = |c: &Cell| {
@@ -217,13 +359,21 @@ impl PickPlaceOracle {
                 (x - object.x).hypot(y - object.y)
             };
             let near: Vec<Cell> = grid.cells_within(object.x, object.y, 2.5);
+            let at_shelf: Vec<Cell> = Shelf::of(s).map_or_else(Vec::new, |shelf| {
+                near.iter().copied().filter(|c| {
+                    let [x, y] = grid.center(*c);
+                    shelf.is_stance(x, y, object)
+                }).collect()
+            });
+            if !at_shelf.is_empty() {
+                return (grid.distances_keeping_clear(&at_shelf, KEEP_CLEAR), at_shelf);
+            }
             let preferred: Vec<Cell> = near.iter().copied().filter(in_front_of_work(s)).collect();
             let candidates = if preferred.is_empty() { near } else { preferred };
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
-            let standoff = if shelf_front(s).is_some() { SHELF_STANDOFF } else { STANDOFF };
-            let radii = standoff.start.max(closest)..standoff.end.max(closest + STANDOFF_WIDTH);
+            let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
-            (grid.distances_keeping_clear(&ring, KEEP_CLEAR), radii, ring)
+            (grid.distances_keeping_clear(&ring, KEEP_CLEAR), ring)
         })
     }
 
@@ -242,4 +392,17 @@ impl PickPlaceOracle {
             action[1] = angular as f32;
         }
     }
+}
+
+/// `base_action` (the base's part) with, at a fridge shelf, the arm turning the gripper toward
+/// the shelf's pointing along the base's heading, the hand held where it is: the turn takes the
+/// arm longer than the drive.
+fn turning_to_shelf_pointing(s: &EnvState, base: crate::robot::BasePose, mut base_action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+    if Shelf::of(s).is_some() {
+        let heading = Vector3::new(base.yaw.cos(), base.yaw.sin(), 0.0);
+        if let Some(arm) = reach_pointing(s, Vector3::zeros(), pitched_down(heading)) {
+            base_action[2..9].copy_from_slice(&arm[2..9]);
+        }
+    }
+    base_action
 }
