@@ -29,12 +29,13 @@ const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
 /// At a fridge shelf: stand this far (m) off the fridge's front, within this much of the
-/// target's side-to-side position; line the hand up this far outside the front, pointing as
+/// target's side-to-side position (or, where no cell is, within the most); line the hand up this far outside the front, pointing as
 /// [`SHELF_PITCH`] says within this much (rad); drive in while the target lies farther than this
 /// from the base (in the plane), the base at this normalized speed; Pick grasps once the hand is
 /// this close to the object; lift this little, and take the hand out within so many steps.
 const SHELF_STANCE: std::ops::Range<f64> = 0.65..0.85;
 const SHELF_STANCE_SIDEWAYS: f64 = 0.15;
+const SHELF_STANCE_SIDEWAYS_MOST: f64 = 0.4;
 const SHELF_ENTRY: f64 = 0.1;
 const LEVEL: f64 = 0.2;
 const SHELF_REACH: f64 = 0.9;
@@ -102,10 +103,11 @@ impl Shelf {
         (self.frame * nalgebra::Point3::new(FRIDGE_FRONT + SHELF_ENTRY, local.y, local.z)).coords
     }
 
-    /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, across from `target`.
-    fn is_stance(&self, x: f64, y: f64, target: Vector3<f64>) -> bool {
+    /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, within `sideways` (m) of
+    /// straight across from `target`.
+    fn is_stance(&self, x: f64, y: f64, target: Vector3<f64>, sideways: f64) -> bool {
         let (base, target) = (self.local(Vector3::new(x, y, 0.0)), self.local(target));
-        SHELF_STANCE.contains(&(base.x - FRIDGE_FRONT)) && (base.y - target.y).abs() <= SHELF_STANCE_SIDEWAYS
+        SHELF_STANCE.contains(&(base.x - FRIDGE_FRONT)) && (base.y - target.y).abs() <= sideways
     }
 }
 
@@ -359,11 +361,17 @@ impl PickPlaceOracle {
                 (x - object.x).hypot(y - object.y)
             };
             let near: Vec<Cell> = grid.cells_within(object.x, object.y, 2.5);
+            // Straight across from the object, else (a door open at a right angle takes the
+            // cells across from the hinge side) as nearly across as the grid allows.
             let at_shelf: Vec<Cell> = Shelf::of(s).map_or_else(Vec::new, |shelf| {
-                near.iter().copied().filter(|c| {
-                    let [x, y] = grid.center(*c);
-                    shelf.is_stance(x, y, object)
-                }).collect()
+                let across = |sideways: f64| -> Vec<Cell> {
+                    near.iter().copied().filter(|c| {
+                        let [x, y] = grid.center(*c);
+                        shelf.is_stance(x, y, object, sideways)
+                    }).collect()
+                };
+                let straight = across(SHELF_STANCE_SIDEWAYS);
+                if straight.is_empty() { across(SHELF_STANCE_SIDEWAYS_MOST) } else { straight }
             });
             if !at_shelf.is_empty() {
                 return (grid.distances_keeping_clear(&at_shelf, KEEP_CLEAR), at_shelf);
