@@ -8,11 +8,11 @@
 //!
 //! A fridge shelf has a shelf above it, and the arm's rest pose holds the forearm at the top
 //! shelf's height 0.56 m ahead of the base: there the base stands 0.65–0.85 m off the fridge's
-//! front, across from the object, the arm turning the gripper to point in and 0.5 rad down on
-//! the way; the hand lines up with the target 10 cm outside the front, then goes straight in,
-//! the base driving closer while the target is out of the arm's comfortable reach; it grasps
-//! within 10 cm (going on would push the object along the shelf) and leaves the same way,
-//! lifted 3 cm, the base backing off.
+//! front, across from the object (or as nearly as an open door lets it), the arm turning the
+//! gripper on the way to point in and 0.5 rad down; the hand lines up with the target 10 cm
+//! outside the front, then goes straight in, the base driving closer while the target is out of
+//! the arm's comfortable reach; it grasps within 10 cm (going on would push the object along the
+//! shelf) and leaves the same way, lifted 3 cm, the base backing off.
 
 use nalgebra::Vector3;
 
@@ -29,10 +29,11 @@ const STANDOFF_WIDTH: f64 = 0.25;
 /// Approach from above: first aim this high over the object, then descend.
 const HOVER: f64 = 0.25;
 /// At a fridge shelf: stand this far (m) off the fridge's front, within this much of the
-/// target's side-to-side position (or, where no cell is, within the most); line the hand up this far outside the front, pointing as
-/// [`SHELF_PITCH`] says within this much (rad); drive in while the target lies farther than this
-/// from the base (in the plane), the base at this normalized speed; Pick grasps once the hand is
-/// this close to the object; lift this little, and take the hand out within so many steps.
+/// target's side-to-side position (or, where no cell is, within the most); line the hand up
+/// this far outside the front, pointing as [`SHELF_PITCH`] says within this much (rad); drive in
+/// while the target lies farther than this from the base (in the plane), the base at this
+/// normalized speed; aim this far above the object's centre, and grasp once the hand is this
+/// close to it; lift this little, and take the hand out within so many steps.
 const SHELF_STANCE: std::ops::Range<f64> = 0.65..0.85;
 const SHELF_STANCE_SIDEWAYS: f64 = 0.15;
 const SHELF_STANCE_SIDEWAYS_MOST: f64 = 0.4;
@@ -40,6 +41,7 @@ const SHELF_ENTRY: f64 = 0.1;
 const LEVEL: f64 = 0.2;
 const SHELF_REACH: f64 = 0.9;
 const SHELF_DRIVE: f32 = 0.3;
+const SHELF_ABOVE: f64 = 0.03;
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
@@ -137,8 +139,8 @@ pub struct PickPlaceOracle {
     stalls: usize,
     /// The base stalled on its way to the ring: it works from where it stands.
     stranded: bool,
-    /// The end-effector has been over the object (in front of the shelf, level), so it may
-    /// descend (go in).
+    /// The end-effector has been over the object (lined up outside the shelf, pointing in), so
+    /// it may descend (go in).
     hovered: bool,
     /// Where to lift the held object to before going back to rest, and whether it got there.
     lift: Option<Vector3<f64>>,
@@ -239,7 +241,7 @@ impl PickPlaceOracle {
     }
 
     /// Takes the hand out of the fridge the way it came: lifted [`SHELF_LIFT`] (at most a
-    /// quarter of the steps), then level out to the entry point, the base backing off (mobile)
+    /// quarter of the steps), then straight out to the entry point, the base backing off (mobile)
     /// and the arm aiming from where the base takes the hand. `None` once out.
     fn leave_shelf(&mut self, s: &EnvState, shelf: &Shelf) -> Option<[f32; ACTION_DIM]> {
         let ee = s.ee_position();
@@ -319,12 +321,12 @@ impl PickPlaceOracle {
         reach(s, error).unwrap_or(action)
     }
 
-    /// At a fridge shelf: line the hand up level in front of the object, pointing in, then go
-    /// straight in (the base driving closer while the object is out of reach, the arm aiming
+    /// At a fridge shelf: line the hand up outside the front across from the object, pointing
+    /// in and down, then go straight in (the base driving closer while the object is out of reach, the arm aiming
     /// from where the base takes the hand), grasp or release.
     fn work_at_shelf(&mut self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> [f32; ACTION_DIM] {
         let mut action = [0.0f32; ACTION_DIM];
-        let above = if self.task == OracleTask::Pick { SHELF_LIFT } else { PLACE_ABOVE };
+        let above = if self.task == OracleTask::Pick { SHELF_ABOVE } else { PLACE_ABOVE };
         let aim = object + Vector3::new(0.0, 0.0, above);
         let inward = shelf.pointing();
         let ee = s.ee_position();
