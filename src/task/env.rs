@@ -15,6 +15,8 @@ use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
 use super::subtask::SubtaskConfig;
 use super::TaskError;
+use std::sync::Arc;
+
 use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;
@@ -182,7 +184,8 @@ pub struct StepInfo {
 
 pub struct RearrangeEnv {
     config: EnvConfig,
-    episodes: Vec<Episode>,
+    /// Shared by the environments of a vector env: one parsed copy, however many there are.
+    episodes: Arc<[Episode]>,
     rng: ChaCha8Rng,
     state: Option<EnvState>,
     renderer: Option<Renderer>,
@@ -202,6 +205,15 @@ const START_TRIES: usize = 50;
 impl RearrangeEnv {
     pub fn new(config: EnvConfig) -> Result<RearrangeEnv, TaskError> {
         let episodes = read_episodes(&config.episodes)?;
+        RearrangeEnv::with_episodes(config, episodes.into())
+    }
+
+    /// An environment drawing from `episodes` (read from `config.episodes` by the caller, who
+    /// shares them among many environments).
+    pub fn with_episodes(config: EnvConfig, episodes: Arc<[Episode]>) -> Result<RearrangeEnv, TaskError> {
+        if episodes.is_empty() {
+            return Err(TaskError::State(format!("{} holds no episodes", config.episodes.display())));
+        }
         Ok(RearrangeEnv {
             config,
             episodes,

@@ -5,10 +5,11 @@
 //! Environment i's k-th episode starts from seed `seed ⊕ i ⊕ k` (SplitMix64), so results do not
 //! depend on the number of threads.
 
-use std::sync::mpsc;
+use std::sync::{Arc, mpsc};
 use std::thread::JoinHandle;
 
 use super::TaskError;
+use crate::episode::{Episode, read_episodes};
 use super::env::{EnvConfig, RearrangeEnv, StepResult};
 use super::observation::Observation;
 
@@ -65,9 +66,9 @@ impl Slot {
     }
 }
 
-fn serve(config: EnvConfig, envs: std::ops::Range<usize>, seed: u64, commands: mpsc::Receiver<Command>, replies: mpsc::Sender<Reply>) {
+fn serve(config: EnvConfig, episodes: Arc<[Episode]>, envs: std::ops::Range<usize>, seed: u64, commands: mpsc::Receiver<Command>, replies: mpsc::Sender<Reply>) {
     let built: Result<Vec<Slot>, TaskError> =
-        envs.map(|index| Ok(Slot { env: RearrangeEnv::new(config.clone())?, index, episodes: 0 })).collect();
+        envs.map(|index| Ok(Slot { env: RearrangeEnv::with_episodes(config.clone(), episodes.clone())?, index, episodes: 0 })).collect();
     let mut slots = match built {
         Ok(slots) => slots,
         Err(e) => {
@@ -109,16 +110,19 @@ impl VectorEnv {
             return Err(TaskError::State(format!("a vector of {num_envs} environments on {threads} threads")));
         }
         let threads = threads.min(num_envs);
+        // One parsed copy of the episodes for all the environments (a train split is 13 MB
+        // compressed; 32 copies held 2.3 GB).
+        let episodes: Arc<[Episode]> = read_episodes(&config.episodes)?.into();
         let workers = (0..threads)
             .map(|t| {
                 let envs = (t * num_envs / threads)..((t + 1) * num_envs / threads);
                 let (commands, inbox) = mpsc::channel();
                 let (outbox, replies) = mpsc::channel();
-                let config = config.clone();
+                let (config, episodes) = (config.clone(), episodes.clone());
                 let range = envs.clone();
                 let handle = std::thread::Builder::new()
                     .name(format!("env-worker-{t}"))
-                    .spawn(move || serve(config, range, seed, inbox, outbox))
+                    .spawn(move || serve(config, episodes, range, seed, inbox, outbox))
                     .map_err(|e| TaskError::State(format!("cannot start an environment thread: {e}")))?;
                 Ok(Worker { commands, replies, envs, handle: Some(handle) })
             })
