@@ -5,7 +5,10 @@
 //! - Pick ends when something is held and the end-effector is within 15 cm of rest;
 //! - Place when nothing is held and the end-effector is within 15 cm of rest (what is still
 //!   held at its end is released);
-//! - Open and Close when the end-effector is within 15 cm of rest after having been 30 cm away;
+//! - Open and Close when nothing is held and the end-effector is within 15 cm of rest after
+//!   having been 30 cm away (the appendix leaves "nothing held" out; the reference
+//!   implementation's `ArtObjSkillPolicy` checks it, so that a hand that sweeps a held door past
+//!   its rest position does not end the skill);
 //! - Navigate when it calls stop;
 //! - every skill also at its maximum steps, and the whole task at its own limit.
 //!
@@ -383,7 +386,7 @@ fn run_skill(
             Skill::Navigate => action.stop,
             Skill::Pick => state.grasp.held().is_some() && at_rest,
             Skill::Place => state.grasp.held().is_none() && at_rest,
-            Skill::Open | Skill::Close => been_away && at_rest,
+            Skill::Open | Skill::Close => been_away && at_rest && state.grasp.held().is_none(),
         };
         if done {
             return Ok(("done", taken));
