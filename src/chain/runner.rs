@@ -380,19 +380,36 @@ fn run_skill(
         }
         progress.update(state);
         watch(state)?;
-        let at_rest = state.ee_to_rest() <= REST_DISTANCE;
         been_away |= state.ee_to_rest() >= AWAY_DISTANCE;
-        let done = match step.skill {
-            Skill::Navigate => action.stop,
-            Skill::Pick => state.grasp.held().is_some() && at_rest,
-            Skill::Place => state.grasp.held().is_none() && at_rest,
-            Skill::Open | Skill::Close => been_away && at_rest && state.grasp.held().is_none(),
-        };
-        if done {
+        let seen = Seen { stopped: action.stop, holding: state.grasp.held().is_some(), at_rest: state.ee_to_rest() <= REST_DISTANCE, been_away };
+        if ended_by_rule(step.skill, seen) {
             return Ok(("done", taken));
         }
     }
     Ok((if budget < config.max_steps { "task limit" } else { "time limit" }, config.max_steps.min(budget)))
+}
+
+/// What a plan step's termination rule looks at after a control step.
+#[derive(Debug, Clone, Copy)]
+struct Seen {
+    /// Navigation called stop.
+    stopped: bool,
+    /// Anything is held: an object or a handle.
+    holding: bool,
+    /// The end-effector is within [`REST_DISTANCE`] of rest.
+    at_rest: bool,
+    /// The end-effector has been [`AWAY_DISTANCE`] from rest since the step began.
+    been_away: bool,
+}
+
+/// Whether `skill` has ended by its termination rule (see the module's header).
+fn ended_by_rule(skill: Skill, seen: Seen) -> bool {
+    match skill {
+        Skill::Navigate => seen.stopped,
+        Skill::Pick => seen.holding && seen.at_rest,
+        Skill::Place => !seen.holding && seen.at_rest,
+        Skill::Open | Skill::Close => seen.been_away && seen.at_rest && !seen.holding,
+    }
 }
 
 /// Sets the arm's PD targets to the rest pose and lets it settle for [`ARM_RESET_STEPS`] steps
@@ -413,4 +430,33 @@ fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch
         watch(state)?;
     }
     Ok(steps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn seen(holding: bool, at_rest: bool, been_away: bool) -> Seen {
+        Seen { stopped: false, holding, at_rest, been_away }
+    }
+
+    #[test]
+    fn open_and_close_end_back_at_rest_after_leaving_it_with_nothing_held() {
+        for skill in [Skill::Open, Skill::Close] {
+            assert!(ended_by_rule(skill, seen(false, true, true)));
+            assert!(!ended_by_rule(skill, seen(false, true, false)), "never left rest");
+            assert!(!ended_by_rule(skill, seen(true, true, true)), "a hand that sweeps a held door past rest goes on");
+            assert!(!ended_by_rule(skill, seen(false, false, true)));
+        }
+    }
+
+    #[test]
+    fn pick_place_and_navigate_end_by_their_own_rules() {
+        assert!(ended_by_rule(Skill::Pick, seen(true, true, false)));
+        assert!(!ended_by_rule(Skill::Pick, seen(false, true, false)));
+        assert!(ended_by_rule(Skill::Place, seen(false, true, false)));
+        assert!(!ended_by_rule(Skill::Place, seen(true, true, false)));
+        assert!(!ended_by_rule(Skill::Navigate, seen(false, true, true)));
+        assert!(ended_by_rule(Skill::Navigate, Seen { stopped: true, ..seen(false, false, false) }));
+    }
 }
