@@ -3,6 +3,7 @@
 //! failure) and truncation (the time limit) kept apart.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
@@ -15,8 +16,6 @@ use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
 use super::subtask::SubtaskConfig;
 use super::TaskError;
-use std::sync::Arc;
-
 use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;

@@ -9,9 +9,9 @@ use std::sync::{Arc, mpsc};
 use std::thread::JoinHandle;
 
 use super::TaskError;
-use crate::episode::{Episode, read_episodes};
 use super::env::{EnvConfig, RearrangeEnv, StepResult};
 use super::observation::Observation;
+use crate::episode::{Episode, read_episodes};
 
 /// One environment's step in a vector: the step, and when the episode ended there, the
 /// observation it ended with (`result.observation` is then the next episode's first).

@@ -42,7 +42,7 @@ pub enum Oracle {
 impl Oracle {
     /// The oracle for `config`'s subtask; it moves the base when the config lets the base move.
     pub fn for_config(config: &EnvConfig) -> Oracle {
-                match &config.subtask {
+        match &config.subtask {
             // Reach is Pick's approach: the Pick oracle succeeds at it on the way to its grasp.
             SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, config.base_scale)),
             SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, config.base_scale)),
