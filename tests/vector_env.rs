@@ -55,3 +55,14 @@ fn a_wrong_number_of_actions_is_an_error() {
     assert_eq!(text, "invalid action: environment 1: action value 2 is NaN");
     assert!(vector.step(&actions(1, 2)).is_ok(), "no environment moved, and all still step");
 }
+
+#[test]
+fn a_missing_episode_file_fails_when_the_vector_env_is_built_and_an_empty_set_is_refused() {
+    let mut missing = config(4);
+    missing.episodes = std::env::temp_dir().join("m3-vector-env-no-such-file.jsonl.gz");
+    let message = VectorEnv::new(&missing, 3, 2, 0).err().unwrap().to_string();
+    assert!(message.contains(&missing.episodes.display().to_string()) && !message.contains('\n'), "{message}");
+    let empty: std::sync::Arc<[m3::episode::Episode]> = Vec::new().into();
+    let message = m3::task::RearrangeEnv::with_episodes(config(4), empty).err().unwrap().to_string();
+    assert!(message.ends_with("holds no episodes") && !message.contains('\n'), "{message}");
+}
