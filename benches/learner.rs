@@ -143,7 +143,7 @@ fn learner(name: &str, skill: &EnvConfig, train_config: &TrainConfig, repeats: u
     let (rollout, act) = synthetic_rollout(&policy, ppo, &mut rng);
     let mut adam = Adam::new(&policy.params).unwrap();
     let transitions = (ppo.num_envs * ppo.steps) as f64;
-    let seconds: Vec<f64> = (0..repeats).map(|_| time(|| ppo::update(ppo, &policy, &mut adam, &rollout, 1e-4, &mut rng).unwrap()).0).collect();
+    let seconds: Vec<f64> = (0..repeats).map(|_| time(|| ppo::update(ppo, &policy, &mut adam, &rollout, 1e-4, &mut rng, &m3::distributed::Solo).unwrap()).0).collect();
     let update = median(seconds);
     println!(
         "{name}: {} parameters; PPO update on {} × {} steps ({} epochs × {} minibatches) {:.2} s = {:.0} learner transitions/s; acting {:.1} ms per step of {} envs",

@@ -2,6 +2,8 @@
 
 use std::process::ExitCode;
 
+use crate::distributed::Workers;
+
 /// The result of a binary's work: a summary line for stdout, or an error for stderr.
 pub type Outcome = Result<String, Box<dyn std::error::Error>>;
 
@@ -18,5 +20,17 @@ pub fn finish(outcome: Outcome) -> ExitCode {
             eprintln!("error: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// `finish` for one of several workers: an error names the worker and ends the whole job (the
+/// others would wait for it forever), leaving the files as the last atomic write left them.
+pub fn finish_together(outcome: Outcome, workers: &dyn Workers) -> ExitCode {
+    match outcome {
+        Err(e) if workers.count() > 1 => {
+            eprintln!("error on worker {} of {}: {e}", workers.rank(), workers.count());
+            workers.abort(1)
+        }
+        outcome => finish(outcome),
     }
 }

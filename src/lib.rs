@@ -4,6 +4,7 @@
 //! data, offscreen rendering), then the robot, scenes, episodes, tasks, RL and chaining.
 
 pub mod cli;
+pub mod distributed;
 pub mod io;
 pub mod plot;
 pub mod mujoco;

@@ -16,7 +16,6 @@ fn a_prepare_groceries_episode_runs_every_step_and_repeats_exactly() {
     let result = run_episode(&episode, &method, 0).unwrap();
     // All twelve plan steps are accounted for: a skill that times out hands over to the next.
     assert_eq!(result.outcomes.len(), 12);
-    assert!(result.outcomes.iter().all(|o| ["done", "time limit", "task limit", "diverged"].contains(&o.ending)));
     assert_eq!(result.stages, 6);
     assert!(result.stages_completed <= result.stages);
     assert!(result.steps <= 4000, "the task's step limit holds: {}", result.steps);

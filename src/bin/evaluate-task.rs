@@ -1,17 +1,19 @@
 //! Evaluates methods on a task's episodes by chaining their skills along the task plan, and
 //! reports each stage's progressive completion rate (mean and standard error over the runs:
 //! training seeds × evaluation seeds) as a Markdown table, a JSON file and a plot like the
-//! paper's (one line per method).
+//! paper's (one line per method). Built with the `mpi` feature and started by `mpirun -np N`,
+//! its N processes share the episodes and rank 0 writes the same report.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use m3::chain::report::evaluate;
+use m3::chain::report::evaluate_together;
 use m3::chain::runner::run_episode_watched;
 use m3::chain::video::Recorder;
 use m3::chain::Method;
+use m3::distributed::{Workers, launch};
 use m3::episode::{Split, Task, read_episodes, split_path};
 
 #[derive(Parser, Debug)]
@@ -48,20 +50,23 @@ struct Args {
     video_frames: usize,
 }
 
-fn run(args: &Args) -> m3::cli::Outcome {
+fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     // Every method loads (and every checkpoint is checked) before anything runs.
     let methods = args.method.iter().map(|p| Method::every_seed(p)).collect::<Result<Vec<_>, _>>()?;
     let path = split_path(std::path::Path::new("episodes"), args.task, args.split);
     let episodes = read_episodes(&path)?;
     let episodes = &episodes[..args.episodes.min(episodes.len())];
     let total: usize = methods.iter().map(|m| m.len() * args.seeds.len() * episodes.len()).sum();
-    let bar = ProgressBar::new(total as u64);
+    // The leader's bar counts its share of the episodes.
+    let share = (total + workers.count() - 1 - workers.rank()) / workers.count();
+    let bar = if workers.is_leader() { ProgressBar::new(share as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
-    let report = evaluate(args.task, args.split, &methods, episodes, &args.seeds, |method| {
+    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, |method| {
         bar.set_message(method.to_string());
         bar.inc(1);
     })?;
     bar.finish_and_clear();
+    let Some(report) = report else { return Ok(String::new()) };
     let stem = report.write(&args.out)?;
     let mut filmed = String::new();
     if let (Some(path), Some(method), Some(episode)) = (&args.video, methods.first().and_then(|m| m.first()), episodes.first()) {
@@ -74,5 +79,9 @@ fn run(args: &Args) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
-    m3::cli::finish(run(&Args::parse()))
+    let args = Args::parse();
+    match launch() {
+        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
+        Err(e) => m3::cli::finish(Err(e.into())),
+    }
 }

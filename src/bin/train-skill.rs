@@ -1,5 +1,7 @@
 //! Trains one skill with PPO: a skill config (the environment) and a training config (PPO,
 //! network, observations, budget), with logs, checkpoints and a final held-out evaluation.
+//! Built with the `mpi` feature and started by `mpirun -np N`, its N processes train one policy
+//! together (DD-PPO); rank 0 alone shows progress and writes files.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -7,7 +9,8 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::rl::config::TrainConfig;
-use m3::rl::train::{TrainOptions, keep_freed_memory, train};
+use m3::distributed::{Workers, launch};
+use m3::rl::train::{TrainOptions, keep_freed_memory, train_together};
 use m3::task::EnvConfig;
 
 #[derive(Parser, Debug)]
@@ -25,7 +28,7 @@ struct Args {
     /// Replaces the config's total environment steps.
     #[arg(long)]
     total_steps: Option<u64>,
-    /// Replaces the config's number of parallel environments.
+    /// Replaces the config's number of parallel environments (per worker under mpirun).
     #[arg(long)]
     num_envs: Option<usize>,
     /// Output directory: checkpoint.safetensors, log.csv, TensorBoard events, summary.json.
@@ -37,12 +40,12 @@ struct Args {
     /// Stop after this many updates (writing a checkpoint), to continue later with --resume.
     #[arg(long)]
     stop_after: Option<u64>,
-    /// Environment threads (default: every core).
+    /// Environment threads (default: every core, shared among the workers on this machine).
     #[arg(long)]
     threads: Option<usize>,
 }
 
-fn run(args: &Args) -> m3::cli::Outcome {
+fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     keep_freed_memory();
     let skill = EnvConfig::from_file(&args.skill)?;
     let mut config = TrainConfig::from_file(&args.train)?;
@@ -52,23 +55,28 @@ fn run(args: &Args) -> m3::cli::Outcome {
     if let Some(envs) = args.num_envs {
         config.ppo.num_envs = envs;
     }
-    let threads = args.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
     let options = TrainOptions { skill_path: args.skill.clone(), skill, train: config, seed: args.seed, out: args.out.clone(), resume: args.resume, threads, stop_after: args.stop_after };
-    let bar = ProgressBar::new(options.train.total_steps);
+    let bar = if workers.is_leader() { ProgressBar::new(options.train.total_steps) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
-    let summary = train(&options, |r| {
+    let summary = train_together(&options, workers, |r| {
         bar.set_length(r.total_steps);
         bar.set_position(r.env_steps);
         let eval = r.eval_success_rate.map_or(String::new(), |s| format!(", eval success {:.0}%", 100.0 * s));
         bar.set_message(format!("{:.0} steps/s, return {:.2}, success {:.0}%{eval}", r.steps_per_second, r.mean_return, 100.0 * r.success_rate));
     })?;
     bar.finish_and_clear();
+    if !workers.is_leader() {
+        return Ok(String::new());
+    }
     let result = match &summary.final_evaluation {
         Some(e) => format!("held-out success {:.1}% over {} episodes (mean return {:.2})", 100.0 * e.success_rate, e.episodes, e.mean_return),
         None => "stopped before the end: continue with --resume".to_string(),
     };
+    let together = if summary.workers > 1 { format!(" by {} workers", summary.workers) } else { String::new() };
     Ok(format!(
-        "trained {} to {} steps ({} updates) in {:.0} s ({:.0} steps/s); {result}; written to {}",
+        "trained {}{together} to {} steps ({} updates) in {:.0} s ({:.0} steps/s); {result}; written to {}",
         summary.skill,
         summary.env_steps,
         summary.updates,
@@ -79,5 +87,9 @@ fn run(args: &Args) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
-    m3::cli::finish(run(&Args::parse()))
+    let args = Args::parse();
+    match launch() {
+        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
+        Err(e) => m3::cli::finish(Err(e.into())),
+    }
 }

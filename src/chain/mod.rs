@@ -1,9 +1,7 @@
 //! Skill chaining (the paper's Section 3.3 and its "Evaluation" appendix): the task plans as
-//! data, and the stage goals that progressive evaluation counts.
-//!
-//! Built so far: the plans, the stages with their predicates, method configs (each skill its
-//! trained checkpoint or its oracle) and the runner that executes a plan skill by skill.
-//! Evaluation seeds, videos and `evaluate-task`'s full interface are still to come.
+//! data, the stage goals that progressive evaluation counts, method configs (each skill its
+//! trained checkpoint or its oracle), the runner that executes a plan skill by skill, and the
+//! reports (table, JSON, plot, video) of an evaluation over training and evaluation seeds.
 
 pub mod plan;
 pub mod report;

@@ -8,6 +8,7 @@ use serde::Serialize;
 
 use super::runner::{ChainError, EpisodeResult, Method, run_episode};
 use super::stages::stages;
+use crate::distributed::{DistributedError, Solo, Workers};
 use crate::episode::{Episode, Split, Task};
 use crate::plot::{Chart, Corner, Series, line_chart};
 
@@ -67,18 +68,52 @@ fn stage_rates(names: &[String], runs: &[Run]) -> Vec<StageRate> {
 
 /// Evaluates each method (given once per training seed) on `episodes` from each evaluation
 /// seed's starts; `on_episode` is called after every episode (a progress bar).
-pub fn evaluate(task: Task, split: Split, methods: &[Vec<Method>], episodes: &[Episode], seeds: &[u64], mut on_episode: impl FnMut(&str)) -> Result<Report, ChainError> {
+pub fn evaluate(task: Task, split: Split, methods: &[Vec<Method>], episodes: &[Episode], seeds: &[u64], on_episode: impl FnMut(&str)) -> Result<Report, ChainError> {
+    let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, on_episode)?;
+    Ok(report.expect("a worker alone is the leader"))
+}
+
+/// `evaluate` shared among `workers` (all call it with the same arguments): each runs every
+/// `count`-th episode run, and the leader gathers them into the report (`None` elsewhere), the
+/// same as one process would write, since an episode's result depends only on its episode,
+/// method and seed. `on_episode` is called after each of this worker's episodes.
+pub fn evaluate_together(
+    task: Task,
+    split: Split,
+    methods: &[Vec<Method>],
+    episodes: &[Episode],
+    seeds: &[u64],
+    workers: &dyn Workers,
+    mut on_episode: impl FnMut(&str),
+) -> Result<Option<Report>, ChainError> {
+    // Every (method, training seed, evaluation seed, episode), in report order.
+    let jobs: Vec<(&Method, u64, &Episode)> =
+        methods.iter().flatten().flat_map(|method| seeds.iter().flat_map(move |&seed| episodes.iter().map(move |episode| (method, seed, episode)))).collect();
+    let mut mine = Vec::new();
+    for (index, (method, seed, episode)) in jobs.iter().enumerate().skip(workers.rank()).step_by(workers.count()) {
+        mine.push((index, run_episode(episode, method, *seed)?));
+        on_episode(&method.name);
+    }
+    let bytes = serde_json::to_vec(&mine).expect("plain data serializes");
+    let Some(gathered) = workers.gather_bytes(&bytes) else { return Ok(None) };
+    let mut results: Vec<Option<EpisodeResult>> = vec![None; jobs.len()];
+    for (rank, bytes) in gathered.iter().enumerate() {
+        let theirs: Vec<(usize, EpisodeResult)> = serde_json::from_slice(bytes).map_err(|e| DistributedError::Worker { rank, message: format!("sent unreadable results ({e})") })?;
+        for (index, result) in theirs {
+            if let Some(slot) = results.get_mut(index) {
+                *slot = Some(result);
+            }
+        }
+    }
+    let mut results = results.into_iter().enumerate().map(|(index, r)| r.ok_or_else(|| DistributedError::Worker { rank: index % workers.count(), message: format!("sent no result for run {index}") }));
+
     let names: Vec<String> = stages(task).into_iter().map(|s| s.name).collect();
     let mut reports = Vec::new();
     for per_seed in methods {
         let mut runs = Vec::new();
         for method in per_seed {
             for &seed in seeds {
-                let mut results = Vec::new();
-                for episode in episodes {
-                    results.push(run_episode(episode, method, seed)?);
-                    on_episode(&method.name);
-                }
+                let results = results.by_ref().take(episodes.len()).collect::<Result<Vec<_>, _>>()?;
                 let n = results.len().max(1) as f64;
                 let completion = (0..names.len()).map(|i| results.iter().filter(|r| r.stages_completed > i).count() as f64 / n).collect();
                 runs.push(Run { training_seed: method.training_seed, evaluation_seed: seed, completion, episodes: results });
@@ -87,7 +122,7 @@ pub fn evaluate(task: Task, split: Split, methods: &[Vec<Method>], episodes: &[E
         let name = per_seed.first().map_or_else(String::new, |m| m.name.clone());
         reports.push(MethodReport { method: name, stages: stage_rates(&names, &runs), runs });
     }
-    Ok(Report { task, split, episodes: episodes.len(), evaluation_seeds: seeds.to_vec(), methods: reports })
+    Ok(Some(Report { task, split, episodes: episodes.len(), evaluation_seeds: seeds.to_vec(), methods: reports }))
 }
 
 impl Report {

@@ -65,6 +65,8 @@ pub enum ChainError {
     Learning(#[from] RlError),
     #[error(transparent)]
     Render(#[from] crate::mujoco::MujocoError),
+    #[error(transparent)]
+    Distributed(#[from] crate::distributed::DistributedError),
 }
 
 /// The skill config each kind of plan step runs.
@@ -259,17 +261,44 @@ impl Driver<'_> {
     }
 }
 
+/// How a plan step ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub enum Ending {
+    /// Its termination rule.
+    #[serde(rename = "done")]
+    Done,
+    /// The skill's maximum steps.
+    #[serde(rename = "time limit")]
+    TimeLimit,
+    /// The task's step limit (the step may not have started).
+    #[serde(rename = "task limit")]
+    TaskLimit,
+    /// The physics diverged: the episode ends there.
+    #[serde(rename = "diverged")]
+    Diverged,
+}
+
+impl std::fmt::Display for Ending {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(match self {
+            Ending::Done => "done",
+            Ending::TimeLimit => "time limit",
+            Ending::TaskLimit => "task limit",
+            Ending::Diverged => "diverged",
+        })
+    }
+}
+
 /// How one plan step ended.
-#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct StepOutcome {
     pub step: String,
-    /// "done" (its termination rule), "time limit", "task limit" or "diverged".
-    pub ending: &'static str,
+    pub ending: Ending,
     pub steps: usize,
 }
 
 /// One episode's evaluation.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EpisodeResult {
     pub episode_id: usize,
     /// Stages completed, in order (progressive completion).
@@ -305,7 +334,7 @@ pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch:
     for step in plan(episode.task) {
         let label = step.label();
         if steps >= limit {
-            outcomes.push(StepOutcome { step: label, ending: "task limit", steps: 0 });
+            outcomes.push(StepOutcome { step: label, ending: Ending::TaskLimit, steps: 0 });
             continue;
         }
         let skill = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
@@ -331,7 +360,7 @@ pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch:
         let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps, watch)?;
         steps += taken;
         outcomes.push(StepOutcome { step: label, ending, steps: taken });
-        if ending == "diverged" {
+        if ending == Ending::Diverged {
             break;
         }
         if step.skill == Skill::Place && state.grasp.held().is_some() {
@@ -367,7 +396,7 @@ fn run_skill(
     progress: &mut Progress,
     budget: usize,
     watch: &mut Watcher,
-) -> Result<(&'static str, usize), ChainError> {
+) -> Result<(Ending, usize), ChainError> {
     let mask = config.subtask.gripper_mask();
     let mut been_away = false;
     for taken in 1..=config.max_steps.min(budget) {
@@ -375,7 +404,7 @@ fn run_skill(
         let action = config.parse_action(&raw)?;
         match state.control_step(&action, mask) {
             Ok(_) => {}
-            Err(TaskError::Diverged(_)) => return Ok(("diverged", taken)),
+            Err(TaskError::Diverged(_)) => return Ok((Ending::Diverged, taken)),
             Err(e) => return Err(e.into()),
         }
         progress.update(state);
@@ -383,10 +412,10 @@ fn run_skill(
         been_away |= state.ee_to_rest() >= AWAY_DISTANCE;
         let seen = Seen { stopped: action.stop, holding: state.grasp.held().is_some(), at_rest: state.ee_to_rest() <= REST_DISTANCE, been_away };
         if ended_by_rule(step.skill, seen) {
-            return Ok(("done", taken));
+            return Ok((Ending::Done, taken));
         }
     }
-    Ok((if budget < config.max_steps { "task limit" } else { "time limit" }, config.max_steps.min(budget)))
+    Ok((if budget < config.max_steps { Ending::TaskLimit } else { Ending::TimeLimit }, config.max_steps.min(budget)))
 }
 
 /// What a plan step's termination rule looks at after a control step.

@@ -1,10 +1,12 @@
 //! Adam (β 0.9, 0.999, ε 1e-5 as habitat-lab's PPO) with its moments kept where a checkpoint
-//! can reach them, and the global gradient-norm clipping PPO applies before each step.
+//! can reach them, and what PPO does to the gradients before each step: their mean over the
+//! workers (DD-PPO) and the global gradient-norm clipping.
 
 use candle_core::backprop::GradStore;
 use candle_core::{Result, Tensor, Var};
 
 use super::network::Params;
+use crate::distributed::Workers;
 
 const BETA1: f64 = 0.9;
 const BETA2: f64 = 0.999;
@@ -65,4 +67,26 @@ pub fn clip_grad_norm(params: &Params, grads: &mut GradStore, max_norm: f64) -> 
         }
     }
     Ok(norm)
+}
+
+/// Replaces every gradient by its mean over the workers (DD-PPO's all-reduce; a gradient that
+/// one worker lacks counts as zeros there), so that every worker takes the same step.
+pub fn average_gradients(params: &Params, grads: &mut GradStore, workers: &dyn Workers) -> Result<()> {
+    let mut flat = Vec::with_capacity(params.count());
+    for (_, var) in params.iter() {
+        match grads.get(var.as_tensor()) {
+            Some(g) => flat.extend(g.flatten_all()?.to_vec1::<f32>()?),
+            None => flat.extend(std::iter::repeat_n(0.0, var.elem_count())),
+        }
+    }
+    workers.sum_f32(&mut flat);
+    let scale = 1.0 / workers.count() as f32;
+    let mut offset = 0;
+    for (_, var) in params.iter() {
+        let n = var.elem_count();
+        let mean: Vec<f32> = flat[offset..offset + n].iter().map(|g| g * scale).collect();
+        grads.insert(var.as_tensor(), Tensor::from_vec(mean, var.dims(), var.device())?);
+        offset += n;
+    }
+    Ok(())
 }

@@ -32,6 +32,9 @@ pub struct TrainConfig {
     /// Updates between checkpoints (the last update always writes one).
     #[serde(default = "default_checkpoint_every")]
     pub checkpoint_every: u64,
+    /// Several workers training one policy (`mpirun -np N train-skill …`, the `mpi` feature).
+    #[serde(default)]
+    pub distributed: DistributedConfig,
 }
 
 fn default_total_steps() -> u64 {
@@ -51,7 +54,38 @@ impl Default for TrainConfig {
             policy: PolicyConfig::default(),
             evaluation: EvaluationConfig::default(),
             checkpoint_every: default_checkpoint_every(),
+            distributed: DistributedConfig::default(),
         }
+    }
+}
+
+/// DD-PPO's preemption of stragglers: a worker cuts its rollout short once enough of the others
+/// have finished theirs, so that one slow machine does not hold every update back.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DistributedConfig {
+    /// The fraction of all workers that must have finished (DD-PPO: 0.6). With 2 workers at
+    /// 0.6 nobody is ever cut short; 1.0 turns preemption off.
+    pub sync_fraction: f64,
+    /// A worker is never cut short before this fraction of its rollout (habitat-lab: 0.25).
+    pub min_rollout_fraction: f64,
+}
+
+impl Default for DistributedConfig {
+    fn default() -> Self {
+        DistributedConfig { sync_fraction: 0.6, min_rollout_fraction: 0.25 }
+    }
+}
+
+impl DistributedConfig {
+    fn check(&self) -> Result<(), String> {
+        if !(self.sync_fraction > 0.0 && self.sync_fraction <= 1.0) || !(0.0..=1.0).contains(&self.min_rollout_fraction) {
+            return Err(format!(
+                "distributed.sync_fraction must be in (0, 1] and min_rollout_fraction in [0, 1], not {} and {}",
+                self.sync_fraction, self.min_rollout_fraction
+            ));
+        }
+        Ok(())
     }
 }
 
@@ -112,6 +146,7 @@ impl TrainConfig {
         let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
         let config: TrainConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
         config.ppo.check().map_err(|e| fail(e.to_string()))?;
+        config.distributed.check().map_err(fail)?;
         Ok(config)
     }
 

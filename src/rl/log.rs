@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use super::RlError;
 
 /// The scalars logged per update, in CSV column order.
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 21] = [
     "env_steps",
     "update",
     "wall_seconds",
@@ -29,6 +29,12 @@ pub const COLUMNS: [&str; 16] = [
     "clip_fraction",
     "grad_norm",
     "eval_success_rate",
+    // Where the update's time went (DD-PPO's costs; this worker's, the leader's with several).
+    "rollout_steps",
+    "rollout_seconds",
+    "wait_seconds",
+    "learn_seconds",
+    "gradient_sync_seconds",
 ];
 
 pub struct TrainingLog {

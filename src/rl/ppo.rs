@@ -1,16 +1,18 @@
 //! PPO's update, as the paper's "PPO Hyper-parameters" appendix sets it: whole-sequence
 //! minibatches for the GRU, clipped policy and value losses, normalised advantages, the global
-//! gradient norm clipped, Adam with a linearly decaying learning rate.
+//! gradient norm clipped, Adam with a linearly decaying learning rate. With several workers
+//! (DD-PPO) the advantages are normalised over all of them and each gradient is their mean.
 
 use candle_core::{Device, Result, Tensor};
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::adam::{Adam, clip_grad_norm};
+use super::adam::{Adam, average_gradients, clip_grad_norm};
 use super::distribution::log_prob_and_entropy;
 use super::network::ActorCritic;
 use super::rollout::Rollout;
+use crate::distributed::Workers;
 
 /// Every PPO hyperparameter, the paper's by default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,10 +59,11 @@ impl Default for PpoConfig {
 }
 
 impl PpoConfig {
-    /// The learning rate for update `update` (0-based) of `total_updates`.
-    pub fn learning_rate_at(&self, update: u64, total_updates: u64) -> f64 {
-        if self.linear_decay && total_updates > 0 {
-            self.learning_rate * (1.0 - update.min(total_updates) as f64 / total_updates as f64)
+    /// The learning rate once `done` of the run's environment steps are behind it (counted
+    /// over all workers, so the schedule does not depend on how many there are).
+    pub fn learning_rate_at(&self, done: f64) -> f64 {
+        if self.linear_decay {
+            self.learning_rate * (1.0 - done.clamp(0.0, 1.0))
         } else {
             self.learning_rate
         }
@@ -86,24 +89,35 @@ pub struct UpdateStats {
     pub approx_kl: f64,
     pub clip_fraction: f64,
     pub grad_norm: f64,
+    /// Seconds spent averaging gradients with the other workers, over the whole update.
+    pub gradient_sync_seconds: f64,
 }
 
 fn scalar(t: &Tensor) -> Result<f64> {
     Ok(f64::from(t.to_scalar::<f32>()?))
 }
 
-/// One PPO update on `rollout` at `learning_rate`.
-pub fn update(config: &PpoConfig, policy: &ActorCritic, adam: &mut Adam, rollout: &Rollout, learning_rate: f64, rng: &mut ChaCha8Rng) -> Result<UpdateStats> {
+/// Advantages to zero mean and unit deviation, over every worker's rollout.
+fn normalize(advantages: &mut [f32], workers: &dyn Workers) {
+    let mut sums = [advantages.iter().map(|&a| f64::from(a)).sum::<f64>(), advantages.len() as f64];
+    workers.sum_f64(&mut sums);
+    let mean = sums[0] / sums[1];
+    let mut squares = [advantages.iter().map(|&a| (f64::from(a) - mean).powi(2)).sum::<f64>()];
+    workers.sum_f64(&mut squares);
+    let std = (squares[0] / sums[1]).sqrt();
+    for a in advantages {
+        *a = ((f64::from(*a) - mean) / (std + 1e-8)) as f32;
+    }
+}
+
+/// One PPO update on `rollout` at `learning_rate`, every worker on its own rollout (all call it
+/// together; alone, `Solo`).
+pub fn update(config: &PpoConfig, policy: &ActorCritic, adam: &mut Adam, rollout: &Rollout, learning_rate: f64, rng: &mut ChaCha8Rng, workers: &dyn Workers) -> Result<UpdateStats> {
     config.check()?;
     let shape = rollout.shape;
     let (mut advantages, targets) = rollout.advantages(config.gamma, config.gae_lambda);
     if config.normalize_advantages {
-        let n = advantages.len() as f32;
-        let mean = advantages.iter().sum::<f32>() / n;
-        let std = (advantages.iter().map(|a| (a - mean).powi(2)).sum::<f32>() / n).sqrt();
-        for a in &mut advantages {
-            *a = (*a - mean) / (std + 1e-8);
-        }
+        normalize(&mut advantages, workers);
     }
     let per_batch = shape.envs / config.minibatches;
     let mut envs: Vec<usize> = (0..shape.envs).collect();
@@ -133,6 +147,11 @@ pub fn update(config: &PpoConfig, policy: &ActorCritic, adam: &mut Adam, rollout
             let loss = ((&policy_loss + (&value_loss * f64::from(config.value_coef))?)? - (&entropy_mean * f64::from(config.entropy_coef))?)?;
 
             let mut grads = loss.backward()?;
+            if workers.count() > 1 {
+                let started = std::time::Instant::now();
+                average_gradients(&policy.params, &mut grads, workers)?;
+                stats.gradient_sync_seconds += started.elapsed().as_secs_f64();
+            }
             let grad_norm = clip_grad_norm(&policy.params, &mut grads, config.max_grad_norm)?;
             adam.step(&policy.params, &grads, learning_rate)?;
 

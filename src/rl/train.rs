@@ -1,5 +1,10 @@
 //! A whole training run: rollouts from a vector environment, PPO updates, periodic evaluation
 //! on held-out initial states, logs, checkpoints, and resuming from the last checkpoint.
+//!
+//! Several workers (DD-PPO) run the same loop, each on its own vector environment and random
+//! streams: they preempt one another's rollouts, average their gradients, count steps over all
+//! of them, and check at every checkpoint that they still hold the same parameters; only the
+//! leader (rank 0) evaluates, logs and writes files.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -17,10 +22,14 @@ use super::log::{COLUMNS, TrainingLog};
 use super::network::ActorCritic;
 use super::ppo;
 use super::rollout::{Rollout, RolloutShape, StepEnd};
+use crate::distributed::{Solo, Workers, checksum};
 use crate::task::{EnvConfig, VectorEnv};
 
 /// Evaluation episodes draw from seeds salted with this, which training never uses.
 const EVALUATION_SALT: u64 = 0x5EED_E7A1_0000_0000;
+/// Spaces the environment seeds of successive resumptions and of the workers.
+const RESUME_SEED_STRIDE: u64 = 0x9E37_79B9;
+const WORKER_SEED_STRIDE: u64 = 0xD1B5_4A32_D192_ED03;
 
 pub struct TrainOptions {
     pub skill_path: PathBuf,
@@ -48,6 +57,13 @@ pub struct UpdateReport {
     pub success_rate: f64,
     pub eval_success_rate: Option<f64>,
     pub stats: ppo::UpdateStats,
+    /// Where the update's wall time went: this worker's rollout, waiting for the others to end
+    /// theirs, and PPO's epochs (which include `stats.gradient_sync_seconds`).
+    pub rollout_seconds: f64,
+    pub wait_seconds: f64,
+    pub learn_seconds: f64,
+    /// This worker's rollout steps per environment (fewer than the config's when preempted).
+    pub rollout_steps: usize,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -68,6 +84,9 @@ pub struct TrainSummary {
     pub steps_per_second: f64,
     /// On the held-out starts, once the run has reached its total steps.
     pub final_evaluation: Option<Evaluation>,
+    pub workers: usize,
+    /// Every worker's parameter checksum at the end, by rank: all equal, or the run failed.
+    pub parameter_checksums: Vec<u64>,
 }
 
 /// glibc returns freed memory to the kernel eagerly, and zeroing the pages it maps again cost
@@ -127,8 +146,34 @@ pub fn build_policy(env: &EnvConfig, train: &TrainConfig, seed: u64) -> Result<A
     Ok(ActorCritic::new(&train.policy, &env.observation.space(), env.action_space(), seed)?)
 }
 
-/// Trains to `options.train.total_steps`, calling `report` after every update.
-pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> Result<TrainSummary, RlError> {
+/// The bits of every parameter, as one checksum.
+fn parameter_checksum(policy: &ActorCritic) -> Result<u64, RlError> {
+    let mut values = Vec::with_capacity(policy.params.count());
+    for (_, var) in policy.params.iter() {
+        values.extend(var.as_tensor().flatten_all()?.to_vec1::<f32>()?);
+    }
+    Ok(checksum(&values))
+}
+
+/// Every worker's parameter checksum, refused unless all are the same.
+fn same_parameters(policy: &ActorCritic, workers: &dyn Workers, updates: u64) -> Result<Vec<u64>, RlError> {
+    let checksums = workers.gather_all(parameter_checksum(policy)?);
+    if checksums.iter().any(|&c| c != checksums[0]) {
+        return Err(RlError::Training(format!("the workers' parameters differ after update {updates} (checksums by rank: {checksums:x?})")));
+    }
+    Ok(checksums)
+}
+
+/// Trains to `options.train.total_steps` in this process alone, calling `report` after every
+/// update.
+pub fn train(options: &TrainOptions, report: impl FnMut(&UpdateReport)) -> Result<TrainSummary, RlError> {
+    train_together(options, &Solo, report)
+}
+
+/// Trains to `options.train.total_steps` (over all workers) as one of `workers`, which all call
+/// this with the same options; `report` is called after every update with the steps, episodes
+/// and returns of all workers.
+pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report: impl FnMut(&UpdateReport)) -> Result<TrainSummary, RlError> {
     let config = &options.train;
     config.ppo.check()?;
     let env = config.environment(&options.skill)?;
@@ -137,9 +182,10 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     let held_out = EnvConfig { observation: env.observation.clone(), ..options.skill.clone() };
     let policy = build_policy(&env, config, options.seed)?;
     let spaces = Spaces::of(&policy.observation_space, policy.action_space);
-    let batch = (config.ppo.num_envs * config.ppo.steps) as u64;
-    let total_updates = config.total_steps.div_ceil(batch).max(1);
+    // Steps per update over all workers, when nobody is preempted.
+    let batch = (config.ppo.num_envs * config.ppo.steps * workers.count()) as u64;
     let path = checkpoint_path(&options.out);
+    let rank = workers.rank() as u64;
 
     let (mut adam, mut rng, mut env_steps, mut updates) = if options.resume {
         let checkpoint = Checkpoint::load(&path)?;
@@ -149,16 +195,22 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         }
         checkpoint.restore_policy(&policy)?;
         let progress = &checkpoint.metadata.progress;
-        let rng = progress.restore_rng().map_err(|message| RlError::Checkpoint { path: path.clone(), message })?;
+        let mut rng = progress.restore_rng().map_err(|message| RlError::Checkpoint { path: path.clone(), message })?;
+        // The leader's generator was saved; the others take the streams after it.
+        rng.set_stream(rng.get_stream() + rank);
         (checkpoint.restore_adam(&policy)?, rng, progress.env_steps, progress.updates)
     } else {
-        (Adam::new(&policy.params)?, ChaCha8Rng::seed_from_u64(options.seed), 0, 0)
+        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+        rng.set_stream(rank);
+        (Adam::new(&policy.params)?, rng, 0, 0)
     };
-    let mut log = TrainingLog::open(&options.out, options.resume.then_some(env_steps))?;
+    same_parameters(&policy, workers, updates)?;
+    let mut log = if workers.is_leader() { Some(TrainingLog::open(&options.out, options.resume.then_some(env_steps))?) } else { None };
 
     let shape = RolloutShape::of(&policy, config.ppo.steps, config.ppo.num_envs);
     // A resumed run's environments start new episodes from a seed stream of their own.
-    let mut vector = VectorEnv::new(&env, shape.envs, options.threads, options.seed.wrapping_add(updates.wrapping_mul(0x9E37_79B9)))?;
+    let env_seed = options.seed.wrapping_add(updates.wrapping_mul(RESUME_SEED_STRIDE)).wrapping_add(rank.wrapping_mul(WORKER_SEED_STRIDE));
+    let mut vector = VectorEnv::new(&env, shape.envs, options.threads, env_seed)?;
     let mut observations = vector.reset()?;
     let mut acting = Acting::new(&policy, shape.envs);
     let mut rollout = Rollout::new(shape);
@@ -167,6 +219,7 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
     let steps_at_start = env_steps;
 
     let save = |policy: &ActorCritic, adam: &Adam, rng: &ChaCha8Rng, env_steps: u64, updates: u64| {
+        let total_updates = updates + config.total_steps.saturating_sub(env_steps).div_ceil(batch);
         let (rng_seed, rng_stream, rng_word_pos) = checkpoint::rng_state(rng);
         let metadata = Metadata {
             format: 1,
@@ -180,13 +233,22 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         checkpoint::save(&path, policy, adam, &metadata)
     };
 
-    let last_update = options.stop_after.map_or(total_updates, |n| total_updates.min(updates + n));
-    while updates < last_update {
+    let last_update = options.stop_after.map_or(u64::MAX, |n| updates.saturating_add(n));
+    // DD-PPO's preemption: cut the rollout once this many others have finished theirs.
+    let quorum = config.distributed.sync_fraction * workers.count() as f64;
+    let min_steps = ((config.distributed.min_rollout_fraction * shape.steps as f64).ceil() as usize).max(1);
+    while env_steps < config.total_steps && updates < last_update {
         let update_started = Instant::now();
         rollout.clear();
+        rollout.shape = shape;
         rollout.initial_hidden = acting.hidden.clone();
         let (mut finished, mut finished_return, mut finished_success, mut finished_length) = (0usize, 0.0f64, 0usize, 0usize);
-        for _ in 0..shape.steps {
+        let mut collected = 0;
+        while collected < shape.steps {
+            if workers.count() > 1 && collected >= min_steps && workers.others_done() as f64 >= quorum {
+                break;
+            }
+            collected += 1;
             let inputs = acting.inputs(&observations);
             let decision = acting.decide(&policy, &inputs, Some(&mut rng))?;
             rollout.record(&inputs, &decision);
@@ -226,43 +288,65 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
                 observations.push(result.observation);
             }
         }
+        rollout.shape.steps = collected;
         let rows: Vec<usize> = (0..shape.envs).collect();
         let refs: Vec<_> = observations.iter().collect();
         rollout.last_values = acting.values(&policy, &refs, &rows)?;
-        env_steps += (shape.steps * shape.envs) as u64;
+        workers.announce_rollout_done();
+        let rollout_seconds = update_started.elapsed().as_secs_f64();
+        workers.end_round();
+        let wait_seconds = update_started.elapsed().as_secs_f64() - rollout_seconds;
+        // Steps, episodes and returns over all workers.
+        let mut totals = [(collected * shape.envs) as f64, finished as f64, finished_return, finished_success as f64, finished_length as f64];
+        workers.sum_f64(&mut totals);
+        let [steps, finished, finished_return, finished_success, finished_length] = totals;
 
-        let learning_rate = config.ppo.learning_rate_at(updates, total_updates);
-        let stats = ppo::update(&config.ppo, &policy, &mut adam, &rollout, learning_rate, &mut rng)?;
+        let learning_rate = config.ppo.learning_rate_at(env_steps as f64 / config.total_steps.max(1) as f64);
+        let learn_started = Instant::now();
+        let stats = ppo::update(&config.ppo, &policy, &mut adam, &rollout, learning_rate, &mut rng, workers)?;
+        let learn_seconds = learn_started.elapsed().as_secs_f64();
+        env_steps += steps as u64;
         updates += 1;
+        let run_ends = env_steps >= config.total_steps;
 
-        let evaluation = if config.evaluation.every > 0 && updates % config.evaluation.every == 0 && updates < total_updates {
+        let evaluation = if workers.is_leader() && config.evaluation.every > 0 && updates % config.evaluation.every == 0 && !run_ends {
             Some(evaluate(&policy, &held_out, config.evaluation.episodes, options.seed, options.threads)?)
         } else {
             None
         };
         let seconds = update_started.elapsed().as_secs_f64();
-        let per = |x: f64| if finished > 0 { x / finished as f64 } else { f64::NAN };
+        let per = |x: f64| if finished > 0.0 { x / finished } else { f64::NAN };
         let update_report = UpdateReport {
             env_steps,
-            total_steps: total_updates * batch,
+            total_steps: config.total_steps.max(env_steps),
             update: updates,
-            steps_per_second: (shape.steps * shape.envs) as f64 / seconds,
-            episodes: finished,
+            steps_per_second: steps / seconds,
+            episodes: finished as usize,
             mean_return: per(finished_return),
-            success_rate: per(finished_success as f64),
+            success_rate: per(finished_success),
             eval_success_rate: evaluation.as_ref().map(|e| e.success_rate),
             stats,
+            rollout_seconds,
+            wait_seconds,
+            learn_seconds,
+            rollout_steps: collected,
         };
-        log.write(&log_row(&update_report, started.elapsed().as_secs_f64(), learning_rate, per(finished_length as f64)))?;
+        if let Some(log) = &mut log {
+            log.write(&log_row(&update_report, started.elapsed().as_secs_f64(), learning_rate, per(finished_length)))?;
+        }
         report(&update_report);
-        if updates % config.checkpoint_every.max(1) == 0 || updates == last_update {
-            save(&policy, &adam, &rng, env_steps, updates)?;
+        if updates % config.checkpoint_every.max(1) == 0 || updates == last_update || run_ends {
+            same_parameters(&policy, workers, updates)?;
+            if workers.is_leader() {
+                save(&policy, &adam, &rng, env_steps, updates)?;
+            }
         }
     }
     drop(vector);
 
+    let parameter_checksums = same_parameters(&policy, workers, updates)?;
     // A run stopped early is evaluated when it finishes.
-    let final_evaluation = if updates == total_updates {
+    let final_evaluation = if workers.is_leader() && env_steps >= config.total_steps {
         Some(evaluate(&policy, &held_out, config.evaluation.final_episodes, options.seed, options.threads)?)
     } else {
         None
@@ -276,10 +360,14 @@ pub fn train(options: &TrainOptions, mut report: impl FnMut(&UpdateReport)) -> R
         seconds,
         steps_per_second: (env_steps - steps_at_start) as f64 / seconds.max(1e-9),
         final_evaluation,
+        workers: workers.count(),
+        parameter_checksums,
     };
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| RlError::Training(e.to_string()))?;
-    crate::io::write_atomic(&options.out.join("summary.json"), json.as_bytes())?;
-    super::log::plot_learning_curve(&options.out, &format!("{} (seed {})", options.skill_path.display(), options.seed))?;
+    if workers.is_leader() {
+        let json = serde_json::to_string_pretty(&summary).map_err(|e| RlError::Training(e.to_string()))?;
+        crate::io::write_atomic(&options.out.join("summary.json"), json.as_bytes())?;
+        super::log::plot_learning_curve(&options.out, &format!("{} (seed {})", options.skill_path.display(), options.seed))?;
+    }
     Ok(summary)
 }
 
@@ -301,5 +389,10 @@ fn log_row(r: &UpdateReport, wall: f64, learning_rate: f64, mean_length: f64) ->
         r.stats.clip_fraction,
         r.stats.grad_norm,
         r.eval_success_rate.unwrap_or(f64::NAN),
+        r.rollout_steps as f64,
+        r.rollout_seconds,
+        r.wait_seconds,
+        r.learn_seconds,
+        r.stats.gradient_sync_seconds,
     ]
 }
