@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what building and testing m3 needs on Debian 12, as root: MuJoCo 2.2 (headers and
-# library), libclang for bindgen, Mesa's OSMesa and EGL for headless rendering, a C compiler;
-# and a Rust toolchain through rustup where cargo is missing. Installs only what is missing.
+# library), libclang for bindgen, Mesa's OSMesa and EGL for headless rendering, a C compiler,
+# Open MPI (for the `mpi` feature: DD-PPO and sharded evaluation); and a Rust toolchain through
+# rustup where cargo is missing. Installs only what is missing.
 set -euo pipefail
 
 packages=(
@@ -12,6 +13,8 @@ packages=(
   libegl-mesa0        # Mesa's EGL driver, with the surfaceless platform
   libgl1-mesa-dri     # llvmpipe, Mesa's software rasteriser
   build-essential     # cc for the C guard around MuJoCo's error handler
+  libopenmpi-dev      # the mpi feature: Open MPI's headers and library
+  openmpi-bin         # mpirun
   pkg-config
   ca-certificates
   curl

@@ -136,7 +136,8 @@ fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
 fn the_same_seed_gives_the_same_training_run() {
     let columns_that_are_not_timings = |out: &Path| -> Vec<String> {
         let log = std::fs::read_to_string(out.join("log.csv")).unwrap();
-        log.lines().map(|l| l.split(',').enumerate().filter(|(i, _)| ![2, 3].contains(i)).map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",")).collect()
+        let timing: Vec<bool> = log.lines().next().unwrap().split(',').map(|name| name.ends_with("seconds") || name.ends_with("per_second")).collect();
+        log.lines().map(|l| l.split(',').enumerate().filter(|&(i, _)| !timing[i]).map(|(_, v)| v.to_string()).collect::<Vec<_>>().join(",")).collect()
     };
     let (a, b) = (scratch("same-a"), scratch("same-b"));
     train(&options(common::small_train_config(4, 8, 2), &a, 3), |_| {}).unwrap();
