@@ -1,6 +1,6 @@
 //! DD-PPO and sharded evaluation over MPI, with real `mpirun` jobs of 2 ranks (Open MPI, the
-//! `mpi` feature): the workers stay bit-identical and a fixed seed repeats; a checkpoint of 2
-//! workers resumes on 1 and continues the schedule; a killed worker ends the job, named, and
+//! `mpi` feature): the workers stay bit-identical and a fixed seed repeats; rollouts cut short
+//! by preemption are counted; a checkpoint of 2 workers resumes on 1 and continues the schedule; a killed worker ends the job, named, and
 //! leaves a valid checkpoint; a sharded evaluation writes the single process's report.
 
 #![cfg(feature = "mpi")]
@@ -108,6 +108,25 @@ fn two_workers_hold_identical_parameters_and_a_fixed_seed_repeats() {
     succeeded(Command::new(TRAIN).args(train_args(&solo_config, &alone)).output().unwrap());
     assert_eq!(summary(&alone)["updates"], 4);
     assert_ne!(summary(&alone)["parameter_checksums"][0], checksums[0]);
+}
+
+#[test]
+fn preempted_rollouts_are_counted_and_the_workers_stay_identical() {
+    let _job = ONE_JOB.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("preempt");
+    let config = tiny_config(&dir, 2048);
+    // Either worker finishing cuts the other's rollout short (after 4 of its 16 steps).
+    std::fs::write(&config, std::fs::read_to_string(&config).unwrap() + "[distributed]\nsync_fraction = 0.5\n").unwrap();
+    let out = dir.join("run");
+    succeeded(mpirun(2, TRAIN).args(train_args(&config, &out)).output().unwrap());
+    let steps = log_column(&out, "env_steps");
+    let per_update: Vec<f64> = std::iter::once(0.0).chain(steps.iter().copied()).collect::<Vec<_>>().windows(2).map(|w| w[1] - w[0]).collect();
+    // 2 workers × 4 environments × between 4 and 16 steps.
+    assert!(per_update.iter().all(|&n| (32.0..=128.0).contains(&n) && n % 4.0 == 0.0), "{per_update:?}");
+    assert!(per_update.iter().any(|&n| n < 128.0), "some rollout was cut short: {per_update:?}");
+    assert!(*steps.last().unwrap() >= 2048.0);
+    let checksums = &summary(&out)["parameter_checksums"];
+    assert_eq!(checksums[0], checksums[1], "the workers stay identical with rollouts of different lengths");
 }
 
 #[test]
