@@ -211,5 +211,8 @@ fn a_missing_train_split_or_a_malformed_training_config_is_a_one_line_error() {
     std::fs::write(&path, "total_step = 1000\n").unwrap();
     let message = TrainConfig::from_file(&path).err().unwrap().to_string();
     assert!(message.contains("total_step") && !message.contains('\n'), "{message}");
+    std::fs::write(&path, "[distributed]\nsync_fraction = 0.0\n").unwrap();
+    let message = TrainConfig::from_file(&path).err().unwrap().to_string();
+    assert!(message.contains("sync_fraction must be in (0, 1]") && !message.contains('\n'), "{message}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -79,7 +79,8 @@ impl Default for DistributedConfig {
 
 impl DistributedConfig {
     fn check(&self) -> Result<(), String> {
-        if !(self.sync_fraction > 0.0 && self.sync_fraction <= 1.0) || !(0.0..=1.0).contains(&self.min_rollout_fraction) {
+        let sync_valid = self.sync_fraction > 0.0 && self.sync_fraction <= 1.0;
+        if !sync_valid || !(0.0..=1.0).contains(&self.min_rollout_fraction) {
             return Err(format!(
                 "distributed.sync_fraction must be in (0, 1] and min_rollout_fraction in [0, 1], not {} and {}",
                 self.sync_fraction, self.min_rollout_fraction
