@@ -47,6 +47,8 @@ impl Spaces {
 pub struct Progress {
     pub env_steps: u64,
     pub updates: u64,
+    /// Updates the whole run takes at the batch of the workers that wrote this (an estimate
+    /// where preemption shortens rollouts; the run ends at its total steps).
     pub total_updates: u64,
     pub adam_steps: u64,
     /// The run's generator (sampling, minibatch order): seed (hex), stream, word position.
