@@ -7,7 +7,8 @@
 //! (task, episode id of the cross-configuration split, evaluation seed, method.) A line at each
 //! plan step's new goal: the target, its goal and receptacle, whether navigation has a goal
 //! field and how far the nearest navigable cell lies from the goal. Then a line per control
-//! step: the base pose, the end-effector, the target object, what is held, the geodesic
+//! step: the base pose, the end-effector, the target object, what is held, the worked drawer's
+//! or door's joint (Open/Close), the geodesic
 //! distance and angle to the goal, the collision force (this step and accumulated), the hand's
 //! distance to rest; contacts over 500 N by body when the force passes 1000 N. At the end, each
 //! plan step's ending and the stages completed.
@@ -43,7 +44,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
         let b = s.robot.base_pose(s.data())?;
         println!(
-            "{:4} base ({:.2},{:.2},{:+.2}) ee {:.2?} object {:.2?} held {:?} geodesic {:.2} angle {:.2} force {:.0} accumulated {:.0} ee-rest {:.2}",
+            "{:4} base ({:.2},{:.2},{:+.2}) ee {:.2?} object {:.2?} held {:?} joint {:.2?} geodesic {:.2} angle {:.2} force {:.0} accumulated {:.0} ee-rest {:.2}",
             s.steps,
             b.x,
             b.y,
@@ -51,6 +52,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
             s.ee_position().as_slice(),
             s.target_position().as_slice(),
             s.grasp.held(),
+            s.work_joint(),
             s.geodesic_to_goal(),
             s.angle_to_goal(),
             s.force,
