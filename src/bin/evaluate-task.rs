@@ -17,7 +17,10 @@ use m3::distributed::{Workers, launch};
 use m3::episode::{Split, Task, read_episodes, split_path};
 
 #[derive(Parser, Debug)]
-#[command(about = "Chain methods' skills along a HAB task's plan and report progressive completion")]
+#[command(
+    about = "Chain methods' skills along a HAB task's plan and report progressive completion",
+    after_help = "With the mpi feature, `mpirun -np N evaluate-task ...` shares the episodes among N processes (docs/distributed.md)."
+)]
 struct Args {
     #[arg(long, value_enum, default_value_t = Task::TidyHouse)]
     task: Task,

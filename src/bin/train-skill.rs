@@ -14,7 +14,10 @@ use m3::rl::train::{TrainOptions, keep_freed_memory, train_together};
 use m3::task::EnvConfig;
 
 #[derive(Parser, Debug)]
-#[command(about = "Train a skill with PPO (the paper's actor-critic and hyperparameters by default)")]
+#[command(
+    about = "Train a skill with PPO (the paper's actor-critic and hyperparameters by default)",
+    after_help = "With the mpi feature, `mpirun -np N train-skill ...` trains one policy with N workers (DD-PPO; docs/distributed.md)."
+)]
 struct Args {
     /// Skill config (TOML), e.g. configs/skills/pick_mobile.toml.
     skill: PathBuf,

@@ -1,5 +1,5 @@
 //! Workers that train one policy together (DD-PPO, Wijmans et al. 2020) or share one
-//! evaluation: who this process is among them, and the few collective operations that need.
+//! evaluation: who this process is among them, and the few collective operations they need.
 //!
 //! One process alone is `Solo`, whose collectives are no-ops; with the `mpi` feature and a
 //! launch by `mpirun` (or Slurm's `srun`), `launch` joins the MPI job instead. Everything above
