@@ -8,10 +8,7 @@ use std::time::Instant;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::episode::split::generate;
-use m3::episode::{Split, Task, split_path, write_episodes};
-
-/// The seed of the committed evaluation splits.
-const DEFAULT_SEED: u64 = 2023;
+use m3::episode::{DEFAULT_SEED, Split, Task, split_path, write_episodes};
 
 #[derive(Parser, Debug)]
 #[command(about = "Generate HAB episodes (TidyHouse, PrepareGroceries, SetTable) for the train, cross-configuration and cross-layout splits")]

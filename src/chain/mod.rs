@@ -1,12 +1,14 @@
 //! Skill chaining (the paper's Section 3.3 and its "Evaluation" appendix): the task plans as
 //! data, the stage goals that progressive evaluation counts, method configs (each skill its
 //! trained checkpoint or its oracle), the runner that executes a plan skill by skill, and the
-//! reports (table, JSON, plot, video) of an evaluation over training and evaluation seeds.
+//! reports (table, JSON, plot, video) of an evaluation over training and evaluation seeds, and
+//! the study that trains and evaluates every method.
 
 pub mod plan;
 pub mod report;
 pub mod runner;
 pub mod stages;
+pub mod study;
 pub mod video;
 
 pub use plan::{Container, End, PlanStep, Skill, plan};

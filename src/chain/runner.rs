@@ -67,6 +67,10 @@ pub enum ChainError {
     Render(#[from] crate::mujoco::MujocoError),
     #[error(transparent)]
     Distributed(#[from] crate::distributed::DistributedError),
+    #[error(transparent)]
+    Episode(#[from] crate::episode::EpisodeError),
+    #[error(transparent)]
+    Io(#[from] crate::io::IoError),
 }
 
 /// The skill config each kind of plan step runs.
@@ -114,6 +118,47 @@ pub struct MethodConfig {
     /// and the method is evaluated once per seed (the paper: 3).
     #[serde(default)]
     pub training_seeds: Vec<u64>,
+}
+
+impl MethodConfig {
+    pub fn from_file(path: &Path) -> Result<MethodConfig, ChainError> {
+        let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        toml::from_str(&text).map_err(|e| fail(e.message().to_string()))
+    }
+
+    /// Every kind of plan step with its skill config, its checkpoint (if learned) and the
+    /// subtask its skill config must have.
+    fn named(&self) -> [(SkillKey, &PathBuf, &Option<PathBuf>, &'static str); 10] {
+        let (s, c) = (&self.skills, &self.checkpoints);
+        [
+            (SkillKey::Navigate, &s.navigate, &c.navigate, "navigate"),
+            (SkillKey::Pick, &s.pick, &c.pick, "pick"),
+            (SkillKey::Place, &s.place, &c.place, "place"),
+            (SkillKey::PickDrawer, &s.pick_drawer, &c.pick_drawer, "pick"),
+            (SkillKey::PickFridge, &s.pick_fridge, &c.pick_fridge, "pick"),
+            (SkillKey::PlaceFridge, &s.place_fridge, &c.place_fridge, "place"),
+            (SkillKey::OpenDrawer, &s.open_drawer, &c.open_drawer, "open_drawer"),
+            (SkillKey::CloseDrawer, &s.close_drawer, &c.close_drawer, "close_drawer"),
+            (SkillKey::OpenFridge, &s.open_fridge, &c.open_fridge, "open_fridge"),
+            (SkillKey::CloseFridge, &s.close_fridge, &c.close_fridge, "close_fridge"),
+        ]
+    }
+
+    /// The learned skills that `task`'s plan runs with this method, once each: (skill config,
+    /// checkpoint path with its `{seed}`), in plan order.
+    pub fn learned_skills(&self, task: Task) -> Vec<(PathBuf, PathBuf)> {
+        let mut learned = Vec::new();
+        for key in plan(task).iter().filter_map(SkillKey::of) {
+            if let Some((_, skill, Some(checkpoint), _)) = self.named().into_iter().find(|n| n.0 == key) {
+                let pair = (skill.clone(), checkpoint.clone());
+                if !learned.contains(&pair) {
+                    learned.push(pair);
+                }
+            }
+        }
+        learned
+    }
 }
 
 /// A trained skill: its policy and the observations it was trained with.
@@ -179,9 +224,7 @@ impl Method {
 
     /// The method once per training seed of its config (once if it names none).
     pub fn every_seed(path: &Path) -> Result<Vec<Method>, ChainError> {
-        let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
-        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-        let config: MethodConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        let config = MethodConfig::from_file(path)?;
         if config.training_seeds.is_empty() {
             return Ok(vec![Method::load(path, &config, None)?]);
         }
@@ -194,21 +237,8 @@ impl Method {
             Some(seed) => PathBuf::from(checkpoint.to_string_lossy().replace("{seed}", &seed.to_string())),
             None => checkpoint.to_path_buf(),
         };
-        let (s, c) = (&config.skills, &config.checkpoints);
-        let named = [
-            (SkillKey::Navigate, &s.navigate, &c.navigate, "navigate"),
-            (SkillKey::Pick, &s.pick, &c.pick, "pick"),
-            (SkillKey::Place, &s.place, &c.place, "place"),
-            (SkillKey::PickDrawer, &s.pick_drawer, &c.pick_drawer, "pick"),
-            (SkillKey::PickFridge, &s.pick_fridge, &c.pick_fridge, "pick"),
-            (SkillKey::PlaceFridge, &s.place_fridge, &c.place_fridge, "place"),
-            (SkillKey::OpenDrawer, &s.open_drawer, &c.open_drawer, "open_drawer"),
-            (SkillKey::CloseDrawer, &s.close_drawer, &c.close_drawer, "close_drawer"),
-            (SkillKey::OpenFridge, &s.open_fridge, &c.open_fridge, "open_fridge"),
-            (SkillKey::CloseFridge, &s.close_fridge, &c.close_fridge, "close_fridge"),
-        ];
         let mut skills = Vec::new();
-        for (key, skill_path, checkpoint, kind) in named {
+        for (key, skill_path, checkpoint, kind) in config.named() {
             let skill = EnvConfig::from_file(skill_path)?;
             if skill.subtask.name() != kind {
                 return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));

@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 
 pub use format::{read_episodes, write_episodes};
 pub use generator::{GenerationStats, generate_episode};
-pub use split::{Split, Task, load_or_generate, split_path};
+pub use split::{DEFAULT_SEED, Split, Task, load_or_generate, split_path};
 
 /// The `format` field of every episode line, and the version this code writes and reads.
 pub const FORMAT: &str = "m3-hab-episode";

@@ -101,6 +101,10 @@ fn splitmix64(mut x: u64) -> u64 {
 }
 
 /// Where a split lives in the repository (the evaluation splits are committed).
+/// The seed of the committed evaluation splits (and of the train splits `generate-episodes`
+/// writes by default).
+pub const DEFAULT_SEED: u64 = 2023;
+
 pub fn split_path(root: &Path, task: Task, split: Split) -> PathBuf {
     root.join(task.name()).join(format!("{}.jsonl.gz", split.name()))
 }

@@ -1,0 +1,88 @@
+//! Runs the paper's study, or resumes it: trains every learned skill that each method of the
+//! study config chains on its tasks (every training seed), evaluates every method on each
+//! task's evaluation splits (every evaluation seed), and writes `study.md` (average success
+//! beside the paper's, per-task tables and plots, training runs, time per stage). Run it again
+//! after an interruption: finished trainings and evaluations are kept, a training with a
+//! checkpoint goes on from it. Under `mpirun` (the `mpi` feature) the ranks train each skill
+//! together and share each evaluation.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+use m3::chain::study::{StudyConfig, StudyWatcher, run_study};
+use m3::distributed::{Workers, launch};
+use m3::rl::train::keep_freed_memory;
+
+#[derive(Parser, Debug)]
+#[command(about = "Train and evaluate every method of a study config, resuming where it stopped")]
+struct Args {
+    /// Study config (TOML): tasks, method configs, training config, splits, episodes, seeds.
+    #[arg(default_value = "configs/studies/cpu_tidy_house.toml")]
+    study: PathBuf,
+    /// Output directory: study.md, timings.json and evaluation/ (checkpoints go where the
+    /// method configs say).
+    #[arg(long, default_value = "out/study")]
+    out: PathBuf,
+    /// Environment threads (default: every core, shared among the workers on this machine).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+/// A progress bar per stage, on the leader.
+struct Bar {
+    bar: ProgressBar,
+    leader: bool,
+}
+
+impl StudyWatcher for Bar {
+    fn stage(&mut self, what: &str) {
+        self.bar.finish_and_clear();
+        self.bar = if self.leader { ProgressBar::new(0) } else { ProgressBar::hidden() };
+        self.bar.set_style(ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {elapsed_precise}").expect("a valid template"));
+        self.bar.set_message(what.to_string());
+        if self.leader {
+            eprintln!("{what}");
+        }
+    }
+
+    fn update(&mut self, env_steps: u64, total_steps: u64) {
+        self.bar.set_length(total_steps);
+        self.bar.set_position(env_steps);
+    }
+
+    fn episode(&mut self) {
+        self.bar.inc(1);
+    }
+}
+
+fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
+    keep_freed_memory();
+    let config = StudyConfig::from_file(&args.study)?;
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
+    let mut bar = Bar { bar: ProgressBar::hidden(), leader: workers.is_leader() };
+    let progress = run_study(&config, &args.out, threads, workers, &mut bar)?;
+    bar.bar.finish_and_clear();
+    if !workers.is_leader() {
+        return Ok(String::new());
+    }
+    Ok(format!(
+        "study {}: {} skills trained, {} already trained; {} evaluations run, {} already done; report in {}",
+        args.study.display(),
+        progress.trained,
+        progress.kept,
+        progress.evaluated,
+        progress.reused,
+        args.out.join("study.md").display()
+    ))
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    match launch() {
+        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
+        Err(e) => m3::cli::finish(Err(e.into())),
+    }
+}

@@ -1,0 +1,301 @@
+//! The study of the paper's Section 5: train every learned skill that each method chains on
+//! each task (every training seed), evaluate every method on each task's evaluation splits
+//! (every evaluation seed), and report the average success beside the paper's own numbers.
+//!
+//! A study resumes where it stopped: a skill whose training finished (its `summary.json` has
+//! a final evaluation at the training config's total steps) is kept, one with a checkpoint goes on from it, and a task and split
+//! whose report exists is not evaluated again. So a study longer than any one job survives
+//! interruptions: run the same command again.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde::{Deserialize, Serialize};
+
+use super::report::evaluate_together;
+use super::runner::{ChainError, Method, MethodConfig};
+use crate::distributed::Workers;
+use crate::episode::{DEFAULT_SEED, Split, Task, load_or_generate, read_episodes, split_path};
+use crate::rl::config::{EpisodeSource, TrainConfig};
+use crate::rl::train::{TrainOptions, train_together};
+use crate::task::EnvConfig;
+
+/// A study config (`configs/studies/`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyConfig {
+    pub tasks: Vec<Task>,
+    /// Method configs; their checkpoint paths say where each skill's training goes.
+    pub methods: Vec<PathBuf>,
+    /// The training config of every learned skill.
+    pub train: PathBuf,
+    #[serde(default = "both_splits")]
+    pub splits: Vec<Split>,
+    /// Episodes per split (the paper: 100).
+    pub episodes: usize,
+    pub evaluation_seeds: Vec<u64>,
+}
+
+fn both_splits() -> Vec<Split> {
+    vec![Split::CrossConfiguration, Split::CrossLayout]
+}
+
+impl StudyConfig {
+    pub fn from_file(path: &Path) -> Result<StudyConfig, ChainError> {
+        let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
+        let config: StudyConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        if config.tasks.is_empty() || config.methods.is_empty() || config.splits.is_empty() || config.episodes == 0 || config.evaluation_seeds.is_empty() {
+            return Err(fail("a study needs tasks, methods, splits, episodes and evaluation seeds".into()));
+        }
+        Ok(config)
+    }
+}
+
+/// One skill to train: its config, the seed, and where its checkpoint goes.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct TrainingJob {
+    pub skill: PathBuf,
+    pub seed: u64,
+    pub checkpoint: PathBuf,
+}
+
+impl TrainingJob {
+    fn out(&self) -> PathBuf {
+        self.checkpoint.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
+    }
+
+    /// Trained to `total_steps`: the run's summary says so and holds its final evaluation.
+    fn finished(&self, total_steps: u64) -> bool {
+        let Ok(text) = std::fs::read_to_string(self.out().join("summary.json")) else { return false };
+        serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|s| s["final_evaluation"].is_object() && s["env_steps"].as_u64().is_some_and(|n| n >= total_steps))
+    }
+}
+
+/// Every learned skill that the study's methods chain on its tasks, once per training seed
+/// (a method without training seeds counts as seed 0), each checkpoint once.
+pub fn training_jobs(config: &StudyConfig) -> Result<Vec<TrainingJob>, ChainError> {
+    let mut jobs: Vec<TrainingJob> = Vec::new();
+    for path in &config.methods {
+        let method = MethodConfig::from_file(path)?;
+        let seeds = if method.training_seeds.is_empty() { vec![0] } else { method.training_seeds.clone() };
+        for &task in &config.tasks {
+            for (skill, checkpoint) in method.learned_skills(task) {
+                for &seed in &seeds {
+                    let checkpoint = PathBuf::from(checkpoint.to_string_lossy().replace("{seed}", &seed.to_string()));
+                    if !jobs.iter().any(|j| j.checkpoint == checkpoint) {
+                        jobs.push(TrainingJob { skill: skill.clone(), seed, checkpoint });
+                    }
+                }
+            }
+        }
+    }
+    Ok(jobs)
+}
+
+/// How long each stage of a study took, added up over its invocations (`timings.json`).
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Timings {
+    /// (what, seconds): "train CHECKPOINT", "evaluate TASK SPLIT", "generate TASK train".
+    pub stages: Vec<(String, f64)>,
+}
+
+impl Timings {
+    fn load(path: &Path) -> Timings {
+        std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
+    }
+
+    fn add(&mut self, what: String, seconds: f64) {
+        match self.stages.iter_mut().find(|(w, _)| *w == what) {
+            Some((_, s)) => *s += seconds,
+            None => self.stages.push((what, seconds)),
+        }
+    }
+}
+
+/// What one invocation of a study did.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct StudyProgress {
+    pub trained: usize,
+    pub kept: usize,
+    pub evaluated: usize,
+    pub reused: usize,
+}
+
+/// What the study tells its caller as it goes (a progress bar, a log line).
+pub trait StudyWatcher {
+    fn stage(&mut self, what: &str);
+    fn update(&mut self, _env_steps: u64, _total_steps: u64) {}
+    fn episode(&mut self) {}
+}
+
+/// Runs (or resumes) the study of `config` with `workers` (they train each skill together and
+/// share each evaluation), writing its reports, `timings.json` and `study.md` to `out`.
+pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn Workers, watch: &mut dyn StudyWatcher) -> Result<StudyProgress, ChainError> {
+    let train = TrainConfig::from_file(&config.train)?;
+    let timings_path = out.join("timings.json");
+    let mut timings = Timings::load(&timings_path);
+    let mut progress = StudyProgress::default();
+    let save_timings = |timings: &Timings| -> Result<(), ChainError> {
+        if workers.is_leader() {
+            crate::io::write_atomic(&timings_path, serde_json::to_string_pretty(timings).expect("plain data serializes").as_bytes())?;
+        }
+        Ok(())
+    };
+
+    for job in training_jobs(config)? {
+        if job.finished(train.total_steps) {
+            progress.kept += 1;
+            continue;
+        }
+        let skill = EnvConfig::from_file(&job.skill)?;
+        if train.episodes == EpisodeSource::Train {
+            let started = Instant::now();
+            if let Some(task) = ensure_train_split(&skill, workers, watch)? {
+                timings.add(format!("generate {} train", task.name()), started.elapsed().as_secs_f64());
+            }
+        }
+        let what = format!("train {}", job.checkpoint.display());
+        watch.stage(&what);
+        let started = Instant::now();
+        let options = TrainOptions {
+            skill_path: job.skill.clone(),
+            skill,
+            train: train.clone(),
+            seed: job.seed,
+            out: job.out(),
+            resume: job.checkpoint.exists(),
+            threads,
+            stop_after: None,
+        };
+        train_together(&options, workers, |r| watch.update(r.env_steps, r.total_steps))?;
+        timings.add(what, started.elapsed().as_secs_f64());
+        save_timings(&timings)?;
+        progress.trained += 1;
+    }
+
+    let methods = config.methods.iter().map(|p| Method::every_seed(p)).collect::<Result<Vec<_>, _>>()?;
+    let reports = out.join("evaluation");
+    for &task in &config.tasks {
+        for &split in &config.splits {
+            if report_path(&reports, task, split).exists() {
+                progress.reused += 1;
+                continue;
+            }
+            let what = format!("evaluate {} {}", task.name(), split.name());
+            watch.stage(&what);
+            let started = Instant::now();
+            let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
+            let episodes = &episodes[..config.episodes.min(episodes.len())];
+            if let Some(report) = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, |_| watch.episode())? {
+                report.write(&reports)?;
+            }
+            timings.add(what, started.elapsed().as_secs_f64());
+            save_timings(&timings)?;
+            progress.evaluated += 1;
+        }
+    }
+    if workers.is_leader() {
+        let summary = summarize(config, &reports, &training_jobs(config)?, &timings)?;
+        crate::io::write_atomic(&out.join("study.md"), summary.as_bytes())?;
+    }
+    Ok(progress)
+}
+
+/// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
+/// for it) when it is missing; the task generated, if it was.
+fn ensure_train_split(skill: &EnvConfig, workers: &dyn Workers, watch: &mut dyn StudyWatcher) -> Result<Option<Task>, ChainError> {
+    let path = skill.episodes.with_file_name("train.jsonl.gz");
+    if path.exists() {
+        return Ok(None);
+    }
+    let task = read_episodes(&skill.episodes)?.first().map(|e| e.task).ok_or_else(|| ChainError::Config { path: skill.episodes.clone(), message: "holds no episodes".into() })?;
+    watch.stage(&format!("generate the {} train split ({} episodes)", task.name(), Split::Train.episode_count()));
+    if workers.is_leader() {
+        load_or_generate(&path, task, Split::Train, DEFAULT_SEED)?;
+    }
+    // The others read it once the leader has written it.
+    workers.gather_all(0);
+    Ok(Some(task))
+}
+
+fn report_path(dir: &Path, task: Task, split: Split) -> PathBuf {
+    dir.join(format!("{}_{}.json", task.name(), split.name()))
+}
+
+/// The paper's average success over its three tasks (cross-configuration, cross-layout), by
+/// method config name (`hab-m3-facts.md`).
+const PAPER: [(&str, &str, f64, f64); 11] = [
+    ("m3", "M3", 71.2, 55.0),
+    ("m_p", "M+P", 64.9, 36.2),
+    ("s_p", "S+P", 57.4, 31.1),
+    ("mono", "mono", 1.8, 1.8),
+    ("s_l_p", "S(L)+P", 37.7, 18.1),
+    ("s_p_c", "S+P(C)", 65.2, 44.6),
+    ("m_p_c", "M+P(C)", 67.9, 49.2),
+    ("m_s_r", "M(S)+R", 69.5, 52.1),
+    ("m_l1_r", "M(L1)+R", 67.4, 49.7),
+    ("m_l2_r", "M(L2)+R", 55.2, 38.9),
+    ("m_l3_r", "M(L3)+R", 67.5, 46.4),
+];
+
+/// The study's report: each method's full-task success (the last stage's progressive
+/// completion) averaged over the tasks, per split, beside the paper's; the per-task tables and
+/// plots; the training runs with their learning curves; how long each stage took.
+fn summarize(config: &StudyConfig, reports: &Path, jobs: &[TrainingJob], timings: &Timings) -> Result<String, ChainError> {
+    // Per method name, per split: the tasks' full-task successes.
+    let mut names: Vec<String> = Vec::new();
+    let mut success: Vec<Vec<Vec<f64>>> = Vec::new();
+    for &task in &config.tasks {
+        for (s, &split) in config.splits.iter().enumerate() {
+            let path = report_path(reports, task, split);
+            let unreadable = |message: String| ChainError::Config { path: path.clone(), message };
+            let text = std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
+            let report: serde_json::Value = serde_json::from_str(&text).map_err(|e| unreadable(format!("not a report ({e})")))?;
+            for method in report["methods"].as_array().into_iter().flatten() {
+                let name = method["method"].as_str().unwrap_or("?").to_string();
+                let full = method["stages"].as_array().and_then(|st| st.last()).and_then(|st| st["completion"].as_f64()).unwrap_or(f64::NAN);
+                let m = names.iter().position(|n| *n == name).unwrap_or_else(|| {
+                    names.push(name);
+                    success.push(vec![Vec::new(); config.splits.len()]);
+                    names.len() - 1
+                });
+                success[m][s].push(full);
+            }
+        }
+    }
+    let splits: Vec<&str> = config.splits.iter().map(|s| s.name()).collect();
+    let tasks: Vec<&str> = config.tasks.iter().map(|t| t.name()).collect();
+    let mut md = format!(
+        "# Study\n\nTasks: {}; {} episodes per split; evaluation seeds {:?}; skills trained with `{}`.\n\n## Average success\n\nFull-task success (the last stage's progressive completion), averaged over the tasks, in %; the paper's average over its three tasks beside it.\n\n| method | {} | paper (cross_configuration / cross_layout) |\n|---|{}---|\n",
+        tasks.join(", "),
+        config.episodes,
+        config.evaluation_seeds,
+        config.train.display(),
+        splits.join(" | "),
+        "---|".repeat(splits.len()),
+    );
+    for (m, name) in names.iter().enumerate() {
+        let ours: Vec<String> = success[m].iter().map(|v| format!("{:.1}", 100.0 * v.iter().sum::<f64>() / v.len().max(1) as f64)).collect();
+        let paper = PAPER.iter().find(|p| p.0 == name).map_or("—".to_string(), |p| format!("{} {:.1} / {:.1}", p.1, p.2, p.3));
+        md.push_str(&format!("| {name} | {} | {paper} |\n", ours.join(" | ")));
+    }
+    md.push_str("\n## Per task\n\n");
+    for task in &tasks {
+        for split in &splits {
+            md.push_str(&format!("- {task}, {split}: [table](evaluation/{task}_{split}.md), [JSON](evaluation/{task}_{split}.json), plot:\n\n  ![{task} {split}](evaluation/{task}_{split}.png)\n\n"));
+        }
+    }
+    md.push_str("## Training\n\n| skill | seed | checkpoint | held-out success | learning curve |\n|---|---|---|---|---|\n");
+    for job in jobs {
+        let summary: Option<serde_json::Value> = std::fs::read_to_string(job.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
+        let held_out = summary.as_ref().and_then(|s| s["final_evaluation"]["success_rate"].as_f64()).map_or("—".to_string(), |r| format!("{:.0}%", 100.0 * r));
+        let curve = job.out().join("learning_curve.png");
+        md.push_str(&format!("| {} | {} | `{}` | {held_out} | `{}` |\n", job.skill.display(), job.seed, job.checkpoint.display(), curve.display()));
+    }
+    md.push_str("\n## Time\n\n| stage | seconds |\n|---|---|\n");
+    for (what, seconds) in &timings.stages {
+        md.push_str(&format!("| {what} | {seconds:.0} |\n"));
+    }
+    Ok(md)
+}

@@ -1,0 +1,89 @@
+//! The study runner on a study small enough for a test: it trains the one learned skill that
+//! its methods chain on the task, evaluates both methods, writes the report, and run again it
+//! keeps everything it has; a study config it cannot use is a one-line error.
+
+use std::path::{Path, PathBuf};
+
+use m3::chain::study::{StudyConfig, StudyProgress, StudyWatcher, run_study, training_jobs};
+use m3::distributed::Solo;
+
+struct Quiet;
+
+impl StudyWatcher for Quiet {
+    fn stage(&mut self, _: &str) {}
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m3-study-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A study of PrepareGroceries (1 episode, cross-configuration, evaluation seed 0) comparing the
+/// oracle with the oracle whose plain Pick is learned (32 steps of training on laser + state).
+fn tiny_study(dir: &Path) -> PathBuf {
+    let train = dir.join("train.toml");
+    std::fs::write(
+        &train,
+        "total_steps = 32\nepisodes = \"skill\"\ncheckpoint_every = 1\n[observation]\ndepth = \"laser\"\nlaser_beams = 8\n\
+         [ppo]\nnum_envs = 2\nsteps = 8\n[policy]\nhidden = 16\n[evaluation]\nevery = 0\nfinal_episodes = 2\n",
+    )
+    .unwrap();
+    let oracle = std::fs::read_to_string("configs/methods/oracle.toml").unwrap();
+    let learned = oracle.replace("name = \"oracle\"", "name = \"learned pick\"\ntraining_seeds = [0]")
+        + &format!("\n[checkpoints]\npick = \"{}/checkpoints/pick/seed{{seed}}/checkpoint.safetensors\"\n", dir.display());
+    std::fs::write(dir.join("learned.toml"), learned).unwrap();
+    let study = dir.join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "tasks = [\"prepare_groceries\"]\nmethods = [\"configs/methods/oracle.toml\", \"{}\"]\ntrain = \"{}\"\nsplits = [\"cross_configuration\"]\nepisodes = 1\nevaluation_seeds = [0]\n",
+            dir.join("learned.toml").display(),
+            train.display()
+        ),
+    )
+    .unwrap();
+    study
+}
+
+#[test]
+fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
+    let dir = scratch("tiny");
+    let config = StudyConfig::from_file(&tiny_study(&dir)).unwrap();
+    let jobs = training_jobs(&config).unwrap();
+    assert_eq!(jobs.len(), 1, "only the learned Pick needs training: {jobs:?}");
+    assert_eq!(jobs[0].skill, Path::new("configs/skills/pick_mobile.toml"));
+    let out = dir.join("out");
+
+    let first = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();
+    assert_eq!(first, StudyProgress { trained: 1, kept: 0, evaluated: 1, reused: 0 });
+    assert!(jobs[0].checkpoint.exists());
+    let report = std::fs::read_to_string(out.join("evaluation/prepare_groceries_cross_configuration.json")).unwrap();
+    assert!(report.contains("\"method\": \"oracle\"") && report.contains("\"method\": \"learned pick\""));
+    let study = std::fs::read_to_string(out.join("study.md")).unwrap();
+    assert!(study.contains("| oracle |") && study.contains("| learned pick |"), "{study}");
+    assert!(study.contains("configs/skills/pick_mobile.toml | 0 |"), "the training run is listed: {study}");
+    let timings = std::fs::read_to_string(out.join("timings.json")).unwrap();
+    assert!(timings.contains("train ") && timings.contains("evaluate prepare_groceries cross_configuration"), "{timings}");
+
+    let checkpoint = std::fs::read(&jobs[0].checkpoint).unwrap();
+    let again = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();
+    assert_eq!(again, StudyProgress { trained: 0, kept: 1, evaluated: 0, reused: 1 });
+    assert_eq!(std::fs::read(&jobs[0].checkpoint).unwrap(), checkpoint, "a finished training is kept as it is");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_study_config_it_cannot_use_is_a_one_line_error() {
+    let dir = scratch("bad");
+    let path = dir.join("study.toml");
+    std::fs::write(&path, "tasks = []\nmethods = [\"configs/methods/oracle.toml\"]\ntrain = \"configs/train/cpu.toml\"\nepisodes = 1\nevaluation_seeds = [0]\n").unwrap();
+    let message = StudyConfig::from_file(&path).err().unwrap().to_string();
+    assert!(message.contains("a study needs tasks") && !message.contains('\n'), "{message}");
+    std::fs::write(&path, "tasks = [\"tidy_house\"]\nmethods = [\"configs/methods/missing.toml\"]\ntrain = \"configs/train/cpu.toml\"\nepisodes = 1\nevaluation_seeds = [0]\n").unwrap();
+    let config = StudyConfig::from_file(&path).unwrap();
+    let message = training_jobs(&config).err().unwrap().to_string();
+    assert!(message.contains("configs/methods/missing.toml") && !message.contains('\n'), "{message}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
