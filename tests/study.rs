@@ -87,3 +87,19 @@ fn a_study_config_it_cannot_use_is_a_one_line_error() {
     assert!(message.contains("configs/methods/missing.toml") && !message.contains('\n'), "{message}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_committed_studies_name_skills_that_load() {
+    let config = StudyConfig::from_file(Path::new("configs/studies/cpu_tidy_house.toml")).unwrap();
+    let jobs = training_jobs(&config).unwrap();
+    // navigate_region, pick_mobile, place_mobile (M3; M+P shares Pick and Place), navigate_point
+    // (M+P and S+P), pick_stationary, place_stationary (S+P): 6 skill configs × 3 seeds.
+    let mut skills: Vec<_> = jobs.iter().map(|j| j.skill.clone()).collect();
+    skills.dedup();
+    assert_eq!(jobs.len(), 18, "{skills:?}");
+    let ablations = StudyConfig::from_file(Path::new("configs/studies/cpu_tidy_house_ablations.toml")).unwrap();
+    for job in jobs.iter().chain(&training_jobs(&ablations).unwrap()) {
+        m3::task::EnvConfig::from_file(&job.skill).unwrap_or_else(|e| panic!("{}: {e}", job.skill.display()));
+        assert!(job.checkpoint.starts_with("checkpoints/cpu"), "{}", job.checkpoint.display());
+    }
+}
