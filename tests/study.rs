@@ -93,10 +93,12 @@ fn the_committed_studies_name_skills_that_load() {
     let config = StudyConfig::from_file(Path::new("configs/studies/cpu_tidy_house.toml")).unwrap();
     let jobs = training_jobs(&config).unwrap();
     // navigate_region, pick_mobile, place_mobile (M3; M+P shares Pick and Place), navigate_point
-    // (M+P and S+P), pick_stationary, place_stationary (S+P): 6 skill configs × 3 seeds.
+    // (M+P and S+P), pick_stationary, place_stationary (S+P), mono_tidy_house (the monolithic
+    // baseline): 7 skill configs × 3 seeds.
     let mut skills: Vec<_> = jobs.iter().map(|j| j.skill.clone()).collect();
     skills.dedup();
-    assert_eq!(jobs.len(), 18, "{skills:?}");
+    assert_eq!(jobs.len(), 21, "{skills:?}");
+    assert!(skills.contains(&Path::new("configs/skills/mono_tidy_house.toml").to_path_buf()), "{skills:?}");
     let ablations = StudyConfig::from_file(Path::new("configs/studies/cpu_tidy_house_ablations.toml")).unwrap();
     for job in jobs.iter().chain(&training_jobs(&ablations).unwrap()) {
         m3::task::EnvConfig::from_file(&job.skill).unwrap_or_else(|e| panic!("{}: {e}", job.skill.display()));

@@ -31,6 +31,7 @@ use crate::rl::network::ActorCritic;
 use crate::scene::Apartment;
 use crate::task::action::Action;
 use crate::task::oracle::Oracle;
+use crate::task::monolithic::Delivery;
 use crate::task::state::EnvState;
 use crate::task::observation::ObservationConfig;
 use crate::task::{EnvConfig, GripperMask, TaskError, navigate};
@@ -106,14 +107,44 @@ pub struct CheckpointPaths {
     pub close_fridge: Option<PathBuf>,
 }
 
-/// A method config file (`configs/methods/`).
+/// The monolithic baseline's policy for one task: its skill config (`kind = "monolithic"`) and
+/// its checkpoint (the oracle without one).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonolithicSkill {
+    pub skill: PathBuf,
+    pub checkpoint: Option<PathBuf>,
+}
+
+/// One policy per task (the monolithic baseline), for the tasks it has one for.
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MonolithicPaths {
+    pub tidy_house: Option<MonolithicSkill>,
+    pub prepare_groceries: Option<MonolithicSkill>,
+    pub set_table: Option<MonolithicSkill>,
+}
+
+impl MonolithicPaths {
+    fn of(&self, task: Task) -> Option<&MonolithicSkill> {
+        match task {
+            Task::TidyHouse => self.tidy_house.as_ref(),
+            Task::PrepareGroceries => self.prepare_groceries.as_ref(),
+            Task::SetTable => self.set_table.as_ref(),
+        }
+    }
+}
+
+/// A method config file (`configs/methods/`): a skill per kind of plan step (the modular
+/// methods), or a policy per task (`[monolithic]`, the monolithic baseline).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MethodConfig {
     pub name: String,
-    pub skills: SkillPaths,
+    pub skills: Option<SkillPaths>,
     #[serde(default)]
     pub checkpoints: CheckpointPaths,
+    pub monolithic: Option<MonolithicPaths>,
     /// The skills' training seeds: each checkpoint path's `{seed}` is replaced by each in turn,
     /// and the method is evaluated once per seed (the paper: 3).
     #[serde(default)]
@@ -124,14 +155,26 @@ impl MethodConfig {
     pub fn from_file(path: &Path) -> Result<MethodConfig, ChainError> {
         let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
         let text = std::fs::read_to_string(path).map_err(|e| fail(e.to_string()))?;
-        toml::from_str(&text).map_err(|e| fail(e.message().to_string()))
+        let config: MethodConfig = toml::from_str(&text).map_err(|e| fail(e.message().to_string()))?;
+        match (&config.skills, &config.monolithic) {
+            (Some(_), None) | (None, Some(_)) => Ok(config),
+            (Some(_), Some(_)) => Err(fail("a method has [skills] or [monolithic], not both".into())),
+            (None, None) => Err(fail("a method needs [skills] (a skill per kind of plan step) or [monolithic] (a policy per task)".into())),
+        }
     }
 
-    /// Every kind of plan step with its skill config, its checkpoint (if learned) and the
-    /// subtask its skill config must have.
-    fn named(&self) -> [(SkillKey, &PathBuf, &Option<PathBuf>, &'static str); 10] {
-        let (s, c) = (&self.skills, &self.checkpoints);
-        [
+    /// Every kind of plan step (or task, for the monolithic baseline) with its skill config,
+    /// its checkpoint (if learned) and the subtask its skill config must have.
+    fn named(&self) -> Vec<(SkillKey, &PathBuf, &Option<PathBuf>, &'static str)> {
+        let c = &self.checkpoints;
+        let Some(s) = &self.skills else {
+            let monolithic = self.monolithic.as_ref().expect("from_file checks a method has one");
+            return Task::ALL
+                .into_iter()
+                .filter_map(|task| monolithic.of(task).map(|m| (SkillKey::Monolithic(task), &m.skill, &m.checkpoint, "monolithic")))
+                .collect();
+        };
+        vec![
             (SkillKey::Navigate, &s.navigate, &c.navigate, "navigate"),
             (SkillKey::Pick, &s.pick, &c.pick, "pick"),
             (SkillKey::Place, &s.place, &c.place, "place"),
@@ -149,7 +192,9 @@ impl MethodConfig {
     /// checkpoint path with its `{seed}`), in plan order.
     pub fn learned_skills(&self, task: Task) -> Vec<(PathBuf, PathBuf)> {
         let mut learned = Vec::new();
-        for key in plan(task).iter().filter_map(SkillKey::of) {
+        let keys: Vec<SkillKey> =
+            if self.monolithic.is_some() { vec![SkillKey::Monolithic(task)] } else { plan(task).iter().filter_map(SkillKey::of).collect() };
+        for key in keys {
             if let Some((_, skill, Some(checkpoint), _)) = self.named().into_iter().find(|n| n.0 == key) {
                 let pair = (skill.clone(), checkpoint.clone());
                 if !learned.contains(&pair) {
@@ -182,9 +227,10 @@ pub struct Method {
     skills: Vec<MethodSkill>,
 }
 
-/// The kinds of plan step a method names a skill for.
+/// The kinds of plan step a method names a skill for, or the task a monolithic policy does.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum SkillKey {
+    Monolithic(Task),
     Navigate,
     Pick,
     Place,
@@ -239,6 +285,14 @@ impl Method {
         };
         let mut skills = Vec::new();
         for (key, skill_path, checkpoint, kind) in config.named() {
+            if let SkillKey::Monolithic(task) = key
+                && plan(task).iter().any(|step| matches!(step.skill, Skill::Open | Skill::Close))
+            {
+                return Err(fail(format!(
+                    "the monolithic baseline fetches objects (Navigate, Pick, Place); {}'s plan opens and closes containers, which it does not do",
+                    task.name()
+                )));
+            }
             let skill = EnvConfig::from_file(skill_path)?;
             if skill.subtask.name() != kind {
                 return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));
@@ -252,6 +306,15 @@ impl Method {
     fn skill(&self, step: &PlanStep) -> Option<&MethodSkill> {
         let key = SkillKey::of(step)?;
         self.skills.iter().find(|s| s.key == key)
+    }
+
+    /// The monolithic baseline's policy for `task`; `None` for a modular method.
+    fn monolithic(&self, task: Task) -> Option<&MethodSkill> {
+        self.skills.iter().find(|s| s.key == SkillKey::Monolithic(task))
+    }
+
+    fn is_monolithic(&self) -> bool {
+        self.skills.iter().any(|s| matches!(s.key, SkillKey::Monolithic(_)))
     }
 
     fn needs_renderer(&self) -> bool {
@@ -353,52 +416,142 @@ pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch:
     apartment.open_doors(&episode.articulations);
     let base = apartment.random_robot_start(seed ^ (episode.episode_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
     let first = &episode.targets[0];
-    let index = |object: &str| episode.object_index(object).ok_or_else(|| TaskError::State(format!("episode {} has no object {object}", episode.episode_id)));
-    let target0 = index(&first.object)?;
-    let mut state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
-    let mut progress = Progress::new(episode, &state.apartment)?;
-    let mut renderer = if method.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None };
-    let limit = task_step_limit(episode.task);
-    let mut steps = 0;
-    let mut outcomes = Vec::new();
+    let target0 = object_index(episode, &first.object)?;
+    let state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
+    let mut run = EpisodeRun {
+        progress: Progress::new(episode, &state.apartment)?,
+        renderer: if method.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None },
+        state,
+        limit: task_step_limit(episode.task),
+        steps: 0,
+        outcomes: Vec::new(),
+    };
+    if method.is_monolithic() {
+        run_monolithic(episode, method, &mut run, watch)?;
+    } else {
+        run_plan(episode, method, &mut run, watch)?;
+    }
+    let EpisodeRun { progress, steps, outcomes, .. } = run;
+    Ok(EpisodeResult { episode_id: episode.episode_id, stages_completed: progress.completed(), stages: progress.names().count(), steps, outcomes })
+}
+
+/// One episode as it runs: the simulation, the stages counted, the steps taken of the task's
+/// limit, how each skill ended.
+struct EpisodeRun {
+    state: EnvState,
+    progress: Progress,
+    renderer: Option<Renderer>,
+    limit: usize,
+    steps: usize,
+    outcomes: Vec<StepOutcome>,
+}
+
+impl EpisodeRun {
+    /// The task's steps not yet taken.
+    fn budget(&self) -> usize {
+        self.limit - self.steps
+    }
+
+    /// Runs one skill (see [`run_skill`]), records how it ended, and then (unless the physics
+    /// diverged) releases what `release` says to and resets the arm; false once diverged.
+    fn run(&mut self, label: String, driver: Driver, config: &EnvConfig, rule: Rule, release: bool, watch: &mut Watcher) -> Result<bool, ChainError> {
+        let budget = self.budget();
+        let (ending, taken) = run_skill(&mut self.state, driver, self.renderer.as_mut(), config, rule, &mut self.progress, budget, watch)?;
+        self.steps += taken;
+        self.outcomes.push(StepOutcome { step: label, ending, steps: taken });
+        if ending == Ending::Diverged {
+            return Ok(false);
+        }
+        if release && self.state.grasp.held().is_some() {
+            self.state.grasp.release(&mut self.state.scene.data);
+        }
+        let budget = self.budget();
+        self.steps += reset_arm(&mut self.state, &mut self.progress, budget, watch)?;
+        Ok(true)
+    }
+
+    /// Notes a skill the task's step limit left no time for.
+    fn out_of_time(&mut self, label: String) -> bool {
+        let out = self.steps >= self.limit;
+        if out {
+            self.outcomes.push(StepOutcome { step: label, ending: Ending::TaskLimit, steps: 0 });
+        }
+        out
+    }
+}
+
+/// The index of `object` among the episode's objects.
+fn object_index(episode: &Episode, object: &str) -> Result<usize, TaskError> {
+    episode.object_index(object).ok_or_else(|| TaskError::State(format!("episode {} has no object {object}", episode.episode_id)))
+}
+
+/// What drives `skill`: its policy, or its oracle.
+fn driver_for<'a>(skill: &'a MethodSkill) -> Driver<'a> {
+    match &skill.learned {
+        Some(learned) => Driver::Learned { skill: learned, acting: Acting::new(&learned.policy, 1) },
+        None => Driver::Oracle(Box::new(Oracle::for_config(&skill.config))),
+    }
+}
+
+/// The task's plan, skill after skill (what Place leaves held is released).
+fn run_plan(episode: &Episode, method: &Method, run: &mut EpisodeRun, watch: &mut Watcher) -> Result<(), ChainError> {
     for step in plan(episode.task) {
         let label = step.label();
-        if steps >= limit {
-            outcomes.push(StepOutcome { step: label, ending: Ending::TaskLimit, steps: 0 });
+        if run.out_of_time(label.clone()) {
             continue;
         }
         let skill = method.skill(&step).ok_or_else(|| TaskError::State(format!("the method has no skill for {label}")))?;
         let config = &skill.config;
         let target = &episode.targets[step.target];
-        let object = index(&target.object)?;
+        let object = object_index(episode, &target.object)?;
         let (goal, receptacle) = match step.end {
             End::Start => (Vector3::from(target.start), target.start_receptacle.as_str()),
             End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),
         };
+        let state = &mut run.state;
         state.retarget(object, goal, receptacle);
-        refresh_grid(&mut state, config);
+        refresh_grid(state, config);
         if let Some(nav) = config.subtask.navigation() {
             state.goal_field = navigate::goal_field(nav, &state.apartment, receptacle, goal);
         }
         if config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
             state.exempt_gripper_contacts();
         }
-        let driver = match &skill.learned {
-            Some(learned) => Driver::Learned { skill: learned, acting: Acting::new(&learned.policy, 1) },
-            None => Driver::Oracle(Box::new(Oracle::for_config(config))),
-        };
-        let (ending, taken) = run_skill(&mut state, driver, renderer.as_mut(), config, &step, &mut progress, limit - steps, watch)?;
-        steps += taken;
-        outcomes.push(StepOutcome { step: label, ending, steps: taken });
-        if ending == Ending::Diverged {
+        if !run.run(label, driver_for(skill), config, Rule::Step(step.skill), step.skill == Skill::Place, watch)? {
             break;
         }
-        if step.skill == Skill::Place && state.grasp.held().is_some() {
-            state.grasp.release(&mut state.scene.data);
-        }
-        steps += reset_arm(&mut state, &mut progress, limit - steps, watch)?;
     }
-    Ok(EpisodeResult { episode_id: episode.episode_id, stages_completed: progress.completed(), stages: progress.names().count(), steps, outcomes })
+    Ok(())
+}
+
+/// The monolithic baseline: its policy on each target in turn, its goal sensors on the
+/// target's s0 and, once anything is held, on its s*; each run ends by Place's rule once
+/// something has been held, or at the skill's maximum steps, and whatever is still held then
+/// is released (the paper's forced release at the end of execution).
+fn run_monolithic(episode: &Episode, method: &Method, run: &mut EpisodeRun, watch: &mut Watcher) -> Result<(), ChainError> {
+    let skill = method
+        .monolithic(episode.task)
+        .ok_or_else(|| TaskError::State(format!("the method has no monolithic policy for {}", episode.task.name())))?;
+    let config = &skill.config;
+    let nav = config.subtask.navigation_reward().ok_or_else(|| TaskError::State("a monolithic skill config pays a navigation reward".into()))?;
+    for (i, target) in episode.targets.iter().enumerate() {
+        let label = format!("Monolithic(s0^{0} → s*^{0})", i + 1);
+        if run.out_of_time(label.clone()) {
+            continue;
+        }
+        let object = object_index(episode, &target.object)?;
+        let (start, goal) = (Vector3::from(target.start), Vector3::from(target.goal));
+        let state = &mut run.state;
+        state.retarget(object, start, &target.start_receptacle);
+        refresh_grid(state, config);
+        state.goal_field = navigate::goal_field(nav, &state.apartment, &target.start_receptacle, start);
+        let field = navigate::goal_field(nav, &state.apartment, &target.goal_receptacle, goal);
+        let delivery = Delivery { goal, receptacle: target.goal_receptacle.clone(), field };
+        if !run.run(label, driver_for(skill), config, Rule::Monolithic(&delivery), true, watch)? {
+            break;
+        }
+    }
+    Ok(())
 }
 
 /// Rebuilds the navigation grid with the doors as they stand now (skills open and close them),
@@ -422,7 +575,7 @@ fn run_skill(
     mut driver: Driver,
     mut renderer: Option<&mut Renderer>,
     config: &EnvConfig,
-    step: &PlanStep,
+    rule: Rule,
     progress: &mut Progress,
     budget: usize,
     watch: &mut Watcher,
@@ -437,18 +590,44 @@ fn run_skill(
             Err(TaskError::Diverged(_)) => return Ok((Ending::Diverged, taken)),
             Err(e) => return Err(e.into()),
         }
+        if let (Rule::Monolithic(delivery), Some(_)) = (rule, state.grasp.held()) {
+            delivery.deliver(state);
+        }
         progress.update(state);
         watch(state)?;
         been_away |= state.ee_to_rest() >= AWAY_DISTANCE;
-        let seen = Seen { stopped: action.stop, holding: state.grasp.held().is_some(), at_rest: state.ee_to_rest() <= REST_DISTANCE, been_away };
-        if ended_by_rule(step.skill, seen) {
+        let seen = Seen {
+            stopped: action.stop,
+            holding: state.grasp.held().is_some(),
+            at_rest: state.ee_to_rest() <= REST_DISTANCE,
+            been_away,
+            delivering: state.delivering,
+        };
+        if rule.ended(seen) {
             return Ok((Ending::Done, taken));
         }
     }
     Ok((if budget < config.max_steps { Ending::TaskLimit } else { Ending::TimeLimit }, config.max_steps.min(budget)))
 }
 
-/// What a plan step's termination rule looks at after a control step.
+/// What ends a skill's run: a plan step's termination rule, or the monolithic baseline's
+/// (Place's, once something has been held; the run also moves its goal on to the delivery then).
+#[derive(Clone, Copy)]
+enum Rule<'a> {
+    Step(Skill),
+    Monolithic(&'a Delivery),
+}
+
+impl Rule<'_> {
+    fn ended(self, seen: Seen) -> bool {
+        match self {
+            Rule::Step(skill) => ended_by_rule(skill, seen),
+            Rule::Monolithic(_) => seen.delivering && ended_by_rule(Skill::Place, seen),
+        }
+    }
+}
+
+/// What a termination rule looks at after a control step.
 #[derive(Debug, Clone, Copy)]
 struct Seen {
     /// Navigation called stop.
@@ -459,6 +638,8 @@ struct Seen {
     at_rest: bool,
     /// The end-effector has been [`AWAY_DISTANCE`] from rest since the step began.
     been_away: bool,
+    /// The monolithic baseline's goal has moved on to the target's s*.
+    delivering: bool,
 }
 
 /// Whether `skill` has ended by its termination rule (see the module's header).
@@ -496,7 +677,7 @@ mod tests {
     use super::*;
 
     fn seen(holding: bool, at_rest: bool, been_away: bool) -> Seen {
-        Seen { stopped: false, holding, at_rest, been_away }
+        Seen { stopped: false, holding, at_rest, been_away, delivering: false }
     }
 
     #[test]

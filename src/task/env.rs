@@ -11,6 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Deserialize;
 
 use super::action::{ACTION_DIM, Action, ActionSpace, GripperMask, NAV_ACTIONS};
+use super::monolithic::Delivery;
 use super::navigate::{self, Towards};
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
@@ -190,6 +191,8 @@ pub struct RearrangeEnv {
     renderer: Option<Renderer>,
     before: Distances,
     done: bool,
+    /// The monolithic baseline's s*, which its goal moves to once the target is held.
+    delivery: Option<Delivery>,
 }
 
 /// Draws from N(0, σ) clipped to ±clip (Box–Muller).
@@ -221,6 +224,7 @@ impl RearrangeEnv {
             renderer: None,
             before: Distances::default(),
             done: true,
+            delivery: None,
         })
     }
 
@@ -367,12 +371,22 @@ impl RearrangeEnv {
                 joints.remove(joint);
             }
             apartment.open_doors(&joints);
-            let goal_field = match self.config.subtask.navigation() {
+            let goal_field = match self.config.subtask.navigation_reward() {
                 Some(nav) => match navigate::goal_field(nav, &apartment, &receptacle, goal) {
                     Some(field) => Some(field),
                     None => continue,
                 },
                 None => None,
+            };
+            let delivery = match &self.config.subtask {
+                SubtaskConfig::Monolithic(mono) => {
+                    let (goal, receptacle) = (Vector3::from(target.goal), target.goal_receptacle.clone());
+                    match navigate::goal_field(&mono.navigate, &apartment, &receptacle, goal) {
+                        Some(field) => Some(Delivery { goal, receptacle, field: Some(field) }),
+                        None => continue,
+                    }
+                }
+                _ => None,
             };
             let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };
             let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
@@ -407,6 +421,7 @@ impl RearrangeEnv {
             self.before = Distances::of(&state);
             let observation = self.config.observation.observe(&mut state, self.renderer.as_mut())?;
             self.state = Some(state);
+            self.delivery = delivery;
             self.done = false;
             return Ok(observation);
         }
@@ -439,6 +454,9 @@ impl RearrangeEnv {
             Err(TaskError::Diverged(_)) => (0.0, false, Some("the simulation diverged"), Default::default()),
             Err(e) => return Err(e),
         };
+        if let (Some(delivery), true) = (&self.delivery, state.holding_target()) {
+            delivery.deliver(state);
+        }
         self.before = Distances::of(state);
         let terminated = success || failure.is_some();
         let truncated = !terminated && state.steps >= self.config.max_steps;

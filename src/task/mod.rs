@@ -10,6 +10,7 @@ pub mod action;
 pub mod articulated;
 pub mod env;
 pub mod grasp;
+pub mod monolithic;
 pub mod navigate;
 pub mod observation;
 pub mod oracle;

@@ -79,6 +79,9 @@ pub struct EnvState {
     pub work_handle: Option<usize>,
     /// Navigation's goal cells as a geodesic field (one cell for a point goal).
     pub goal_field: Option<DistanceField>,
+    /// The target has been held since the goal moved on to its s* (the monolithic baseline,
+    /// whose goal is the target's s0 until then; see [`EnvState::deliver`]).
+    pub delivering: bool,
     /// The end-effector's rest position in the base frame.
     pub rest_in_base: Vector3<f64>,
     /// Collision force of the last control step (N) and its sum since reset.
@@ -129,6 +132,7 @@ impl EnvState {
             goal,
             work_handle: None,
             goal_field: None,
+            delivering: false,
             rest_in_base,
             force: 0.0,
             accumulated_force: 0.0,
@@ -143,15 +147,27 @@ impl EnvState {
 
     /// Points the state at another target (the chaining runner, between skills): object
     /// `target` (index into the grasp's objects) at `goal` on `work_receptacle`, its container
-    /// the work handle; no navigation goal, every contact counted, nothing released yet.
+    /// the work handle; no navigation goal, not delivering, every contact counted, nothing
+    /// released yet.
     pub fn retarget(&mut self, target: usize, goal: Vector3<f64>, work_receptacle: &str) {
         self.target = target;
         self.goal = goal;
         self.work_receptacle = work_receptacle.to_string();
         self.work_handle = self.apartment.container_index(work_receptacle);
         self.goal_field = None;
+        self.delivering = false;
         self.exempt_gripper = Vec::new();
         self.released_once = false;
+    }
+
+    /// Moves the goal on to the held target's `goal` on `receptacle` (the monolithic baseline,
+    /// once it has picked the target up), with `goal_field` as navigation's field to it.
+    pub fn deliver(&mut self, goal: Vector3<f64>, receptacle: &str, goal_field: Option<DistanceField>) {
+        self.goal = goal;
+        self.work_receptacle = receptacle.to_string();
+        self.work_handle = self.apartment.container_index(receptacle);
+        self.goal_field = goal_field;
+        self.delivering = true;
     }
 
     /// Stops counting contacts between the gripper and the work handle's furniture as

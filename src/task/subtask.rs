@@ -5,6 +5,7 @@ use serde::Deserialize;
 
 use super::action::GripperMask;
 use super::articulated::{self, Articulated, ArticulatedConfig, ArticulatedParams};
+use super::monolithic::{self, MonolithicConfig};
 use super::navigate::{self, NavigateConfig, Towards};
 use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
@@ -21,6 +22,8 @@ pub enum SubtaskConfig {
     OpenFridge(ArticulatedConfig),
     CloseFridge(ArticulatedConfig),
     Navigate(NavigateConfig),
+    /// The monolithic baseline: one target fetched the whole way (see `monolithic.rs`).
+    Monolithic(MonolithicConfig),
     /// Not a paper skill: Pick's approach alone (see `reach.rs`).
     Reach(ReachConfig),
 }
@@ -39,6 +42,7 @@ impl SubtaskConfig {
             SubtaskConfig::Pick(_) => "pick",
             SubtaskConfig::Place(_) => "place",
             SubtaskConfig::Navigate(_) => "navigate",
+            SubtaskConfig::Monolithic(_) => "monolithic",
             SubtaskConfig::Reach(_) => "reach",
             other => other.articulated().map_or("?", |(skill, _)| skill.name()),
         }
@@ -55,6 +59,8 @@ impl SubtaskConfig {
         }
     }
 
+    /// The navigation skill's config, if this is the navigation skill (it acts with the
+    /// discrete actions).
     pub fn navigation(&self) -> Option<&NavigateConfig> {
         match self {
             SubtaskConfig::Navigate(c) => Some(c),
@@ -62,8 +68,19 @@ impl SubtaskConfig {
         }
     }
 
+    /// The navigation reward's config wherever the subtask pays one: the navigation skill's
+    /// and the monolithic baseline's (the state then needs the goal's geodesic field).
+    pub fn navigation_reward(&self) -> Option<&NavigateConfig> {
+        match self {
+            SubtaskConfig::Navigate(c) => Some(c),
+            SubtaskConfig::Monolithic(c) => Some(&c.navigate),
+            _ => None,
+        }
+    }
+
     /// Which end of the target the skill works at: its start s0 (Pick, Open, Close) or its
-    /// goal s* (Place); navigation says in its config (`Towards::Either`: the env draws).
+    /// goal s* (Place); navigation says in its config (`Towards::Either`: the env draws); the
+    /// monolithic baseline starts at s0 and moves on to s* once the target is held.
     pub fn towards(&self) -> Towards {
         match self {
             SubtaskConfig::Place(_) => Towards::Goal,
@@ -103,6 +120,7 @@ impl SubtaskConfig {
                 success: navigate::success(c, s, events),
                 failure: navigate::failure(c, s, events),
             },
+            SubtaskConfig::Monolithic(c) => monolithic::judge(c, before, s, events),
             SubtaskConfig::Reach(c) => Judgement { reward: reach::reward(c, before, s), success: reach::success(c, s), failure: reach::failure(c, s) },
             other => {
                 let (skill, config) = other.articulated().expect("the other subtasks are Open/Close");

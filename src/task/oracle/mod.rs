@@ -5,10 +5,12 @@
 //! MuJoCo's Jacobian for the arm, and matching the rest pose joint by joint.
 
 mod articulated;
+mod monolithic;
 mod navigate;
 mod pick_place;
 
 pub use articulated::ArticulatedOracle;
+pub use monolithic::MonolithicOracle;
 pub use navigate::NavigateOracle;
 pub use pick_place::{OracleTask, PickPlaceOracle};
 
@@ -37,6 +39,7 @@ pub enum Oracle {
     PickPlace(PickPlaceOracle),
     Articulated(ArticulatedOracle),
     Navigate(NavigateOracle),
+    Monolithic(Box<MonolithicOracle>),
 }
 
 impl Oracle {
@@ -47,6 +50,7 @@ impl Oracle {
             SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, config.base_scale)),
             SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, config.base_scale)),
             SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone())),
+            SubtaskConfig::Monolithic(mono) => Oracle::Monolithic(Box::new(MonolithicOracle::new(mono, config.base_scale))),
             other => {
                 let (skill, overrides) = other.articulated().expect("the other subtasks are Open/Close");
                 Oracle::Articulated(ArticulatedOracle::new(skill, overrides, config.base_scale))
@@ -61,6 +65,7 @@ impl Oracle {
             Oracle::PickPlace(o) => o.act(s).to_vec(),
             Oracle::Articulated(o) => o.act(s).to_vec(),
             Oracle::Navigate(o) => vec![o.act(s) as f32],
+            Oracle::Monolithic(o) => o.act(s).to_vec(),
         }
     }
 }
