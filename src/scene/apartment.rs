@@ -6,6 +6,9 @@
 //! only when every receptacle and handle has navigable cells within reach; otherwise the draw
 //! is repeated from the same seeded stream, so the result stays deterministic.
 
+use std::collections::BTreeMap;
+use std::sync::Mutex;
+
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -201,7 +204,14 @@ pub struct Apartment {
     pub receptacles: Vec<Receptacle>,
     pub articulations: Vec<Articulation>,
     pub grid: NavGrid,
+    /// The footprints of the open doors the grid was built with (see [`Apartment::open_doors`]).
+    doors_in_grid: Vec<Rect>,
 }
+
+/// Every apartment built in this process, by (macro, micro): an apartment is a pure function of
+/// the two, and building one (furniture sampling and the navigation grid, ~5 ms) is a fifth of
+/// an environment's reset, which training does every few steps.
+static BUILT: Mutex<BTreeMap<(usize, usize), Apartment>> = Mutex::new(BTreeMap::new());
 
 fn wall(x0: f64, y0: f64, x1: f64, y1: f64) -> Rect {
     let half_t = WALL_THICKNESS / 2.0;
@@ -267,8 +277,21 @@ fn keep_out(p: &Placement) -> Rect {
 }
 
 impl Apartment {
-    /// Builds apartment `(macro_id, micro_id)`, the same every time.
+    /// Apartment `(macro_id, micro_id)`, the same every time: built once per process, then
+    /// copied.
     pub fn new(macro_id: usize, micro_id: usize) -> Result<Apartment, SceneError> {
+        // A poisoned lock only means that another thread panicked while holding it: each entry
+        // is inserted whole.
+        let built = || BUILT.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(apartment) = built().get(&(macro_id, micro_id)) {
+            return Ok(apartment.clone());
+        }
+        let apartment = Apartment::build(macro_id, micro_id)?;
+        built().insert((macro_id, micro_id), apartment.clone());
+        Ok(apartment)
+    }
+
+    fn build(macro_id: usize, micro_id: usize) -> Result<Apartment, SceneError> {
         if macro_id >= MACRO_LAYOUTS || micro_id >= MICRO_VARIATIONS {
             return Err(SceneError::UnknownScene { macro_id, micro_id });
         }
@@ -351,13 +374,14 @@ impl Apartment {
             receptacles,
             articulations,
             grid,
+            doors_in_grid: Vec::new(),
         }
     }
 
     /// Rebuilds the navigation grid with the doors that `joints` (joint name → position, as an
     /// episode gives them) hold open standing in the way: an open fridge door reaches 0.8 m
     /// into the room from floor to top. (Open drawers hang above the base and stay out.)
-    pub fn open_doors(&mut self, joints: &std::collections::BTreeMap<String, f64>) {
+    pub fn open_doors(&mut self, joints: &BTreeMap<String, f64>) {
         let doors: Vec<Rect> = self
             .articulations
             .iter()
@@ -366,7 +390,11 @@ impl Apartment {
             .filter(|&(_, q)| q > DOOR_CLOSED)
             .map(|(a, q)| door_footprint(a, q))
             .collect();
-        self.grid = navigation_grid(&self.walls, &self.furniture, &doors);
+        // The same doors give the same grid: building it is a fifth of a reset.
+        if doors != self.doors_in_grid {
+            self.grid = navigation_grid(&self.walls, &self.furniture, &doors);
+            self.doors_in_grid = doors;
+        }
     }
 
     /// Every receptacle and handle has navigable cells within [`REACH`] in the plane.
@@ -489,6 +517,21 @@ fn sample_furniture(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_copied_apartment_is_a_fresh_build_and_the_grid_follows_the_doors() {
+        let built = Apartment::build(2, 7).unwrap();
+        assert_eq!(format!("{built:?}"), format!("{:?}", Apartment::build(2, 7).unwrap()), "a build is deterministic");
+        Apartment::new(2, 7).unwrap();
+        let mut copied = Apartment::new(2, 7).unwrap();
+        assert_eq!(format!("{copied:?}"), format!("{built:?}"));
+        let closed = copied.grid.navigable_cells().count();
+        let door = built.articulations.iter().find(|a| a.shape.kind == super::super::ArticulationKind::Door).unwrap();
+        copied.open_doors(&BTreeMap::from([(door.shape.joint.clone(), 1.5)]));
+        assert!(copied.grid.navigable_cells().count() < closed, "the open door takes cells");
+        copied.open_doors(&BTreeMap::new());
+        assert_eq!(format!("{copied:?}"), format!("{built:?}"), "closed again, the grid is the closed one");
+    }
 
     #[test]
     fn overlap_of_rotated_rectangles() {
