@@ -14,6 +14,11 @@
 //!
 //! A skill is driven by its trained policy where the method names a checkpoint for it (acting
 //! on the observations it was trained with, its most likely action), else by its oracle.
+//!
+//! The monolithic baseline has no plan to follow: its one policy runs once per target, its goal
+//! sensors on the target's s0 and, once anything is held, on its s*; each run ends by Place's
+//! rule once something has been held (or at the skill's maximum steps), and what is still held
+//! then is released, as the paper forces.
 
 use std::path::{Path, PathBuf};
 
