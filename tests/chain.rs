@@ -103,4 +103,8 @@ fn the_learned_methods_stop_at_their_first_missing_checkpoint_with_its_path() {
         let expected = format!("checkpoint checkpoints/{method}/navigate/seed0/checkpoint.safetensors: ");
         assert!(text.starts_with(&expected), "{text}");
     }
+    // Chosen training seeds load those seeds' checkpoints; a method without any runs once.
+    let text = Method::for_seeds(Path::new("configs/methods/m3.toml"), Some(&[7])).err().unwrap().to_string();
+    assert!(text.starts_with("checkpoint checkpoints/m3/navigate/seed7/checkpoint.safetensors: "), "{text}");
+    assert_eq!(Method::for_seeds(Path::new("configs/methods/oracle.toml"), Some(&[0, 1])).unwrap().len(), 1);
 }

@@ -33,6 +33,10 @@ struct Args {
     /// How many of the split's episodes (from the first).
     #[arg(long, default_value_t = 5)]
     episodes: usize,
+    /// Only these training seeds of the methods' checkpoints, comma-separated (default: every
+    /// seed each method config lists; a method without checkpoints runs once either way).
+    #[arg(long, value_delimiter = ',')]
+    training_seeds: Option<Vec<u64>>,
     /// Evaluation seeds, comma-separated: each draws the robot's start in every episode (the
     /// paper: 3, each with every training seed).
     #[arg(long, value_delimiter = ',', default_values_t = [0u64])]
@@ -55,7 +59,7 @@ struct Args {
 
 fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     // Every method loads (and every checkpoint is checked) before anything runs.
-    let methods = args.method.iter().map(|p| Method::every_seed(p)).collect::<Result<Vec<_>, _>>()?;
+    let methods = args.method.iter().map(|p| Method::for_seeds(p, args.training_seeds.as_deref())).collect::<Result<Vec<_>, _>>()?;
     let path = split_path(std::path::Path::new("episodes"), args.task, args.split);
     let episodes = read_episodes(&path)?;
     let episodes = &episodes[..args.episodes.min(episodes.len())];

@@ -275,11 +275,17 @@ impl Method {
 
     /// The method once per training seed of its config (once if it names none).
     pub fn every_seed(path: &Path) -> Result<Vec<Method>, ChainError> {
+        Method::for_seeds(path, None)
+    }
+
+    /// The method once per training seed of `seeds` (of its config's, when `None`), or once
+    /// if its config names none (it has no checkpoints to choose between).
+    pub fn for_seeds(path: &Path, seeds: Option<&[u64]>) -> Result<Vec<Method>, ChainError> {
         let config = MethodConfig::from_file(path)?;
         if config.training_seeds.is_empty() {
             return Ok(vec![Method::load(path, &config, None)?]);
         }
-        config.training_seeds.iter().map(|&seed| Method::load(path, &config, Some(seed))).collect()
+        seeds.unwrap_or(&config.training_seeds).iter().map(|&seed| Method::load(path, &config, Some(seed))).collect()
     }
 
     fn load(path: &Path, config: &MethodConfig, training_seed: Option<u64>) -> Result<Method, ChainError> {
