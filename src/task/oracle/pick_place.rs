@@ -61,6 +61,12 @@ const MAX_BACK_STEPS: usize = 15;
 const MAX_CARRY_STEPS: usize = 40;
 /// Aim the end-effector this far above the object's centre (m).
 const ABOVE: f64 = 0.08;
+/// Picking from a drawer, aim this far out of the counter from an object within `NEAR_TOP`
+/// of the counter top's front edge, which lies `TOP_EDGE` along a drawer handle's frame (m; the
+/// frame sits at the closed handle, 3 cm out of the top: `scene/furniture.rs`).
+const DRAWER_OUT: f64 = 0.07;
+const NEAR_TOP: f64 = 0.08;
+const TOP_EDGE: f64 = -0.03;
 /// Release a carried object with its centre this far above its goal (m): it drops onto it.
 const PLACE_ABOVE: f64 = 0.03;
 /// Face the object this closely (rad) before reaching.
@@ -307,6 +313,7 @@ impl PickPlaceOracle {
         if let Some(shelf) = Shelf::of(s) {
             return self.work_at_shelf(s, &shelf, base, object);
         }
+        let object = object + self.out_of_drawer(s);
         let hover = object + Vector3::new(0.0, 0.0, HOVER);
         if (hover - s.ee_position()).norm() < CLOSE_ENOUGH {
             self.hovered = true;
@@ -319,6 +326,20 @@ impl PickPlaceOracle {
             return action;
         }
         reach(s, error).unwrap_or(action)
+    }
+
+    /// Picking from a drawer an object close to the counter top that overhangs the drawer's
+    /// back (within [`NEAR_TOP`] of its front edge, or under it), where the hand works beside
+    /// the object: [`DRAWER_OUT`] out of the counter (the grasp reaches 0.15 m). Zero elsewhere
+    /// (beside an object in the open, the hand could come closer to another one than to it).
+    fn out_of_drawer(&self, s: &EnvState) -> Vector3<f64> {
+        let Some(drawer) = s.apartment.container_of(&s.work_receptacle) else { return Vector3::zeros() };
+        if self.task != OracleTask::Pick || drawer.shape.kind != crate::scene::ArticulationKind::Drawer {
+            return Vector3::zeros();
+        }
+        let out = drawer.handle_frame.rotation * Vector3::x();
+        let beyond_top = (s.target_position() - drawer.handle_frame.translation.vector).dot(&out) - TOP_EDGE;
+        if beyond_top < NEAR_TOP { out * DRAWER_OUT } else { Vector3::zeros() }
     }
 
     /// At a fridge shelf: line the hand up outside the front across from the object, pointing
