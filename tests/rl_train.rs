@@ -117,6 +117,11 @@ fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
     for (u, rate) in rates.iter().enumerate() {
         assert!((rate - 3e-4 * (1.0 - u as f64 / 4.0)).abs() < 1e-12, "{rates:?}");
     }
+    // The wall time goes on from the checkpoint's, and the summary counts both invocations.
+    let wall: Vec<f64> = rows.iter().map(|r| r[2]).collect();
+    assert!(wall.windows(2).all(|w| w[1] > w[0]), "{wall:?}");
+    assert!(wall[2] > checkpoint.metadata.progress.seconds && checkpoint.metadata.progress.seconds >= wall[1], "{wall:?}");
+    assert!(finished.seconds >= wall[3] && finished.seconds > stopped.seconds);
     // The learning curve is a real PNG, and each run's TensorBoard file holds its file-version
     // record and one record per update, every one with valid CRC-32C framing.
     let curve = image::open(out.join("learning_curve.png")).unwrap();

@@ -55,6 +55,10 @@ pub struct Progress {
     pub rng_seed: String,
     pub rng_stream: u64,
     pub rng_word_pos: String,
+    /// Seconds of training up to this checkpoint, over every invocation (0 in checkpoints
+    /// written before the time was kept).
+    #[serde(default)]
+    pub seconds: f64,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

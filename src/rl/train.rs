@@ -80,7 +80,9 @@ pub struct TrainSummary {
     pub seed: u64,
     pub env_steps: u64,
     pub updates: u64,
+    /// Training time over every invocation of a resumed run.
     pub seconds: f64,
+    /// This invocation's: its steps over its time.
     pub steps_per_second: f64,
     /// On the held-out starts, once the run has reached its total steps.
     pub final_evaluation: Option<Evaluation>,
@@ -187,7 +189,7 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
     let path = checkpoint_path(&options.out);
     let rank = workers.rank() as u64;
 
-    let (mut adam, mut rng, mut env_steps, mut updates) = if options.resume {
+    let (mut adam, mut rng, mut env_steps, mut updates, seconds_before) = if options.resume {
         let checkpoint = Checkpoint::load(&path)?;
         checkpoint.check_spaces(&spaces)?;
         if checkpoint.metadata.policy != config.policy {
@@ -198,11 +200,11 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
         let mut rng = progress.restore_rng().map_err(|message| RlError::Checkpoint { path: path.clone(), message })?;
         // The leader's generator was saved; the others take the streams after it.
         rng.set_stream(rng.get_stream() + rank);
-        (checkpoint.restore_adam(&policy)?, rng, progress.env_steps, progress.updates)
+        (checkpoint.restore_adam(&policy)?, rng, progress.env_steps, progress.updates, progress.seconds)
     } else {
         let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
         rng.set_stream(rank);
-        (Adam::new(&policy.params)?, rng, 0, 0)
+        (Adam::new(&policy.params)?, rng, 0, 0, 0.0)
     };
     same_parameters(&policy, workers, updates)?;
     let mut log = if workers.is_leader() { Some(TrainingLog::open(&options.out, options.resume.then_some(env_steps))?) } else { None };
@@ -217,6 +219,8 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
     let (mut returns, mut lengths) = (vec![0.0f64; shape.envs], vec![0usize; shape.envs]);
     let started = Instant::now();
     let steps_at_start = env_steps;
+    // The run's training time so far, over every invocation.
+    let trained_for = || seconds_before + started.elapsed().as_secs_f64();
 
     let save = |policy: &ActorCritic, adam: &Adam, rng: &ChaCha8Rng, env_steps: u64, updates: u64| {
         let total_updates = updates + config.total_steps.saturating_sub(env_steps).div_ceil(batch);
@@ -228,7 +232,7 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
             spaces: spaces.clone(),
             policy: config.policy.clone(),
             train: config.clone(),
-            progress: Progress { env_steps, updates, total_updates, adam_steps: adam.steps, rng_seed, rng_stream, rng_word_pos },
+            progress: Progress { env_steps, updates, total_updates, adam_steps: adam.steps, rng_seed, rng_stream, rng_word_pos, seconds: trained_for() },
         };
         checkpoint::save(&path, policy, adam, &metadata)
     };
@@ -332,7 +336,7 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
             rollout_steps: collected,
         };
         if let Some(log) = &mut log {
-            log.write(&log_row(&update_report, started.elapsed().as_secs_f64(), learning_rate, per(finished_length)))?;
+            log.write(&log_row(&update_report, trained_for(), learning_rate, per(finished_length)))?;
         }
         report(&update_report);
         if updates % config.checkpoint_every.max(1) == 0 || updates == last_update || run_ends {
@@ -351,14 +355,13 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
     } else {
         None
     };
-    let seconds = started.elapsed().as_secs_f64();
     let summary = TrainSummary {
         skill: options.skill_path.display().to_string(),
         seed: options.seed,
         env_steps,
         updates,
-        seconds,
-        steps_per_second: (env_steps - steps_at_start) as f64 / seconds.max(1e-9),
+        seconds: trained_for(),
+        steps_per_second: (env_steps - steps_at_start) as f64 / started.elapsed().as_secs_f64().max(1e-9),
         final_evaluation,
         workers: workers.count(),
         parameter_checksums,
