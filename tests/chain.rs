@@ -7,7 +7,7 @@ mod common;
 use std::path::Path;
 
 use m3::chain::{Method, run_episode};
-use m3::episode::read_episodes;
+use m3::episode::{Task, read_episodes};
 
 #[test]
 fn a_prepare_groceries_episode_runs_every_step_and_repeats_exactly() {
@@ -78,7 +78,7 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
 #[test]
 fn evaluation_with_the_same_seeds_gives_identical_json_and_each_seed_its_own_start() {
     use m3::chain::report::evaluate;
-    use m3::episode::{Split, Task};
+    use m3::episode::Split;
     let methods = vec![Method::every_seed(Path::new("configs/methods/oracle.toml")).unwrap()];
     let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap();
     let episodes = &episodes[..1];
@@ -104,7 +104,21 @@ fn the_learned_methods_stop_at_their_first_missing_checkpoint_with_its_path() {
         assert!(text.starts_with(&expected), "{text}");
     }
     // Chosen training seeds load those seeds' checkpoints; a method without any runs once.
-    let text = Method::for_seeds(Path::new("configs/methods/m3.toml"), Some(&[7])).err().unwrap().to_string();
+    let text = Method::for_task(Path::new("configs/methods/m3.toml"), Task::TidyHouse, Some(&[7])).err().unwrap().to_string();
     assert!(text.starts_with("checkpoint checkpoints/m3/navigate/seed7/checkpoint.safetensors: "), "{text}");
-    assert_eq!(Method::for_seeds(Path::new("configs/methods/oracle.toml"), Some(&[0, 1])).unwrap().len(), 1);
+    assert_eq!(Method::for_task(Path::new("configs/methods/oracle.toml"), Task::TidyHouse, Some(&[0, 1])).unwrap().len(), 1);
+}
+
+#[test]
+fn a_method_loads_only_the_checkpoints_its_task_runs() {
+    // The CPU-budget M3 names checkpoints for all ten kinds of plan step; TidyHouse runs three
+    // (navigate_region, pick_mobile, place_mobile, trained and committed for seed 0).
+    let path = Path::new("configs/methods/cpu/m3.toml");
+    let methods = Method::for_task(path, Task::TidyHouse, Some(&[0])).unwrap();
+    assert_eq!((methods.len(), methods[0].training_seed), (1, Some(0)));
+    let text = Method::for_task(path, Task::SetTable, Some(&[0])).err().unwrap().to_string();
+    assert!(text.starts_with("checkpoint checkpoints/cpu/") && text.contains("/seed0/checkpoint.safetensors"), "{text}");
+    let episode = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap().remove(0);
+    let text = run_episode(&episode, &methods[0], 0).err().unwrap().to_string();
+    assert!(text.contains("the method has no skill for Open_dr(s0^1)"), "{text}");
 }

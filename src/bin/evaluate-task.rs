@@ -59,7 +59,7 @@ struct Args {
 
 fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     // Every method loads (and every checkpoint is checked) before anything runs.
-    let methods = args.method.iter().map(|p| Method::for_seeds(p, args.training_seeds.as_deref())).collect::<Result<Vec<_>, _>>()?;
+    let methods = args.method.iter().map(|p| Method::for_task(p, args.task, args.training_seeds.as_deref())).collect::<Result<Vec<_>, _>>()?;
     let path = split_path(std::path::Path::new("episodes"), args.task, args.split);
     let episodes = read_episodes(&path)?;
     let episodes = &episodes[..args.episodes.min(episodes.len())];

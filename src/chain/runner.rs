@@ -249,6 +249,15 @@ enum SkillKey {
 }
 
 impl SkillKey {
+    /// Whether `task` runs this kind of skill: its plan has such a step, or it is the task's
+    /// monolithic policy.
+    fn used_by(self, task: Task) -> bool {
+        match self {
+            SkillKey::Monolithic(of) => of == task,
+            key => plan(task).iter().any(|step| SkillKey::of(step) == Some(key)),
+        }
+    }
+
     fn of(step: &PlanStep) -> Option<SkillKey> {
         Some(match (step.skill, step.container) {
             (Skill::Navigate, _) => SkillKey::Navigate,
@@ -275,20 +284,28 @@ impl Method {
 
     /// The method once per training seed of its config (once if it names none).
     pub fn every_seed(path: &Path) -> Result<Vec<Method>, ChainError> {
-        Method::for_seeds(path, None)
+        Method::load_seeds(path, None, None)
     }
 
-    /// The method once per training seed of `seeds` (of its config's, when `None`), or once
-    /// if its config names none (it has no checkpoints to choose between).
-    pub fn for_seeds(path: &Path, seeds: Option<&[u64]>) -> Result<Vec<Method>, ChainError> {
+    /// The method once per training seed of `seeds` (of its config's, when `None`; once if its
+    /// config names none: it has no checkpoints to choose between), with only the skills that
+    /// `task`'s plan runs: a method config names a checkpoint for every kind of plan step of
+    /// every task, and a study that has trained what one task needs evaluates that task.
+    pub fn for_task(path: &Path, task: Task, seeds: Option<&[u64]>) -> Result<Vec<Method>, ChainError> {
+        Method::load_seeds(path, seeds, Some(task))
+    }
+
+    fn load_seeds(path: &Path, seeds: Option<&[u64]>, task: Option<Task>) -> Result<Vec<Method>, ChainError> {
         let config = MethodConfig::from_file(path)?;
         if config.training_seeds.is_empty() {
-            return Ok(vec![Method::load(path, &config, None)?]);
+            return Ok(vec![Method::load(path, &config, None, task)?]);
         }
-        seeds.unwrap_or(&config.training_seeds).iter().map(|&seed| Method::load(path, &config, Some(seed))).collect()
+        seeds.unwrap_or(&config.training_seeds).iter().map(|&seed| Method::load(path, &config, Some(seed), task)).collect()
     }
 
-    fn load(path: &Path, config: &MethodConfig, training_seed: Option<u64>) -> Result<Method, ChainError> {
+    /// The method with its skills (all of them, or those `task`'s plan runs), their configs
+    /// checked and their checkpoints of `training_seed` loaded.
+    fn load(path: &Path, config: &MethodConfig, training_seed: Option<u64>, task: Option<Task>) -> Result<Method, ChainError> {
         let fail = |message: String| ChainError::Config { path: path.to_path_buf(), message };
         let seeded = |checkpoint: &Path| match training_seed {
             Some(seed) => PathBuf::from(checkpoint.to_string_lossy().replace("{seed}", &seed.to_string())),
@@ -307,6 +324,9 @@ impl Method {
             let skill = EnvConfig::from_file(skill_path)?;
             if skill.subtask.name() != kind {
                 return Err(fail(format!("{} is a {} skill, where a {kind} skill belongs", skill_path.display(), skill.subtask.name())));
+            }
+            if task.is_some_and(|task| !key.used_by(task)) {
+                continue;
             }
             let learned = checkpoint.as_deref().map(|path| load_skill(&seeded(path), &skill)).transpose()?;
             skills.push(MethodSkill { key, config: skill, learned });

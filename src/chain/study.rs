@@ -174,9 +174,9 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
         progress.trained += 1;
     }
 
-    let methods = config.methods.iter().map(|p| Method::every_seed(p)).collect::<Result<Vec<_>, _>>()?;
     let reports = out.join("evaluation");
     for &task in &config.tasks {
+        let methods = config.methods.iter().map(|p| Method::for_task(p, task, None)).collect::<Result<Vec<_>, _>>()?;
         for &split in &config.splits {
             if report_path(&reports, task, split).exists() {
                 progress.reused += 1;
