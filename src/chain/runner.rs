@@ -571,13 +571,12 @@ fn run_monolithic(episode: &Episode, method: &Method, run: &mut EpisodeRun, watc
             continue;
         }
         let object = object_index(episode, &target.object)?;
-        let (start, goal) = (Vector3::from(target.start), Vector3::from(target.goal));
+        let start = Vector3::from(target.start);
         let state = &mut run.state;
         state.retarget(object, start, &target.start_receptacle);
         refresh_grid(state, config);
         state.goal_field = navigate::goal_field(nav, &state.apartment, &target.start_receptacle, start);
-        let field = navigate::goal_field(nav, &state.apartment, &target.goal_receptacle, goal);
-        let delivery = Delivery { goal, receptacle: target.goal_receptacle.clone(), field };
+        let delivery = Delivery::of(nav, &state.apartment, target);
         if !run.run(label, driver_for(skill), config, Rule::Monolithic(&delivery), true, watch)? {
             break;
         }

@@ -379,13 +379,10 @@ impl RearrangeEnv {
                 None => None,
             };
             let delivery = match &self.config.subtask {
-                SubtaskConfig::Monolithic(mono) => {
-                    let (goal, receptacle) = (Vector3::from(target.goal), target.goal_receptacle.clone());
-                    match navigate::goal_field(&mono.navigate, &apartment, &receptacle, goal) {
-                        Some(field) => Some(Delivery { goal, receptacle, field: Some(field) }),
-                        None => continue,
-                    }
-                }
+                SubtaskConfig::Monolithic(mono) => match Delivery::of(&mono.navigate, &apartment, target) {
+                    delivery if delivery.field.is_some() => Some(delivery),
+                    _ => continue,
+                },
                 _ => None,
             };
             let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };

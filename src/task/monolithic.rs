@@ -25,7 +25,8 @@ use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
 use super::state::{Distances, EnvState, StepEvents};
 use super::subtask::Judgement;
-use crate::scene::DistanceField;
+use crate::episode::Target;
+use crate::scene::{Apartment, DistanceField};
 
 /// The rewards the baseline composes, each with its own coefficients.
 #[derive(Debug, Clone, Default, Deserialize)]
@@ -96,6 +97,14 @@ pub struct Delivery {
 }
 
 impl Delivery {
+    /// `target`'s goal in `apartment`, with `navigate`'s field to the region around it (`None`
+    /// where no navigable cell qualifies).
+    pub fn of(navigate: &NavigateConfig, apartment: &Apartment, target: &Target) -> Delivery {
+        let goal = Vector3::from(target.goal);
+        let field = navigate::goal_field(navigate, apartment, &target.goal_receptacle, goal);
+        Delivery { goal, receptacle: target.goal_receptacle.clone(), field }
+    }
+
     /// Moves `s`'s goal on to the delivery, once (`s.delivering` stays set until the state is
     /// retargeted): the environment calls it once the target is held, the chaining runner once
     /// anything is (its holding sensor is all a policy knows).

@@ -8,7 +8,7 @@
 //! target is held and the end-effector back at rest, Place until the end.
 
 use super::{NavigateOracle, OracleTask, PickPlaceOracle};
-use crate::task::action::{ACTION_DIM, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
+use crate::task::action::{ACTION_DIM, Action};
 use crate::task::monolithic::{MonolithicConfig, Phase, phase};
 use crate::task::state::{Distances, EnvState};
 
@@ -54,12 +54,13 @@ impl MonolithicOracle {
 }
 
 /// The continuous action that drives the base as the discrete navigation action `index` does
-/// (normalized: at the continuous action space's scale), the arm and gripper left alone.
+/// (normalized: at the continuous action space's scale; stop stands still), the arm and gripper
+/// left alone.
 fn drive(index: usize) -> [f32; ACTION_DIM] {
     let mut action = [0.0f32; ACTION_DIM];
-    if index != NAV_STOP {
-        action[0] = NAV_LINEAR[index / NAV_ANGULAR.len()] as f32;
-        action[1] = NAV_ANGULAR[index % NAV_ANGULAR.len()] as f32;
+    if let Ok(navigation) = Action::from_discrete(&[index as f32], 1.0) {
+        action[0] = navigation.normalized_base[0] as f32;
+        action[1] = navigation.normalized_base[1] as f32;
     }
     action
 }
