@@ -7,16 +7,15 @@
 //! Each round runs 1 rank then 2 (alternating, so that the machine's noise falls on both);
 //! every run trains `UPDATES` updates and the first, which warms up, is left out.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
+use common::median;
+
 const UPDATES: usize = 8;
 const TRAIN: &str = env!("CARGO_BIN_EXE_train-skill");
-
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
 
 /// One run's rates: (global steps per second, shares of the update time: rollout, wait,
 /// learn, gradient sums).

@@ -9,6 +9,8 @@
 //! Synthetic observations feed the learner measurements (the update's cost does not depend on
 //! the values); medians over the repeats.
 
+mod common;
+
 use std::path::Path;
 use std::time::Instant;
 
@@ -25,10 +27,7 @@ use m3::task::{EnvConfig, Observation};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    values[values.len() / 2]
-}
+use common::median;
 
 fn time<R>(f: impl FnOnce() -> R) -> (f64, R) {
     let start = Instant::now();

@@ -8,6 +8,8 @@
 //! Prints medians as a Markdown table (copy it into BENCHMARKS.md). `M3_BENCH_ROUNDS` sets the
 //! number of rounds (default 15).
 
+mod common;
+
 use std::sync::{Arc, mpsc};
 use std::time::Instant;
 
@@ -15,15 +17,7 @@ use m3::mujoco::{Data, Model, Renderer, ffi};
 use m3::robot::{Robot, RobotModel};
 use m3::scene::Apartment;
 
-fn median(mut values: Vec<f64>) -> f64 {
-    values.sort_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
-    } else {
-        (values[n / 2 - 1] + values[n / 2]) / 2.0
-    }
-}
+use common::median;
 
 /// CPU time of the calling thread. This machine is a VM whose host takes its cores away for a
 /// fifth of the time or more (steal time); wall-clock rates swing 3× from one second to the next,

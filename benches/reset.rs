@@ -6,6 +6,8 @@
 //! is reset-bound: an untrained policy releases within a step or two, and each release ends the
 //! episode.
 
+mod common;
+
 use std::collections::BTreeMap;
 use std::path::Path;
 use std::time::Instant;
@@ -14,12 +16,9 @@ use m3::episode::read_episodes;
 use m3::scene::Apartment;
 use m3::task::{EnvConfig, RearrangeEnv};
 
-const RESETS: usize = 40;
+use common::median;
 
-fn median(mut times: Vec<f64>) -> f64 {
-    times.sort_by(f64::total_cmp);
-    times[times.len() / 2]
-}
+const RESETS: usize = 40;
 
 fn main() {
     let (mut build_times, mut copy_times, mut door_times, mut same_door_times) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
