@@ -143,8 +143,12 @@ impl Apartment {
             // Room for a cluttered apartment without waste. MuJoCo 2.2 allocates njmax² numbers
             // per mjData and sizes its default stack from njmax²: 4000 rows cost 900 MB per
             // mjData, and zeroing it dominated episode generation. Measured with 25 objects at
-            // rest: ~120 contacts, ~370 constraint rows, 137k stack numbers; these sizes leave
-            // 2.5–7× headroom (a step that still runs out is an error, not a crash).
+            // rest: ~120 contacts, ~370 constraint rows, 137k stack numbers; the peaks over 6
+            // starts of every skill config, by its oracle and by random actions (2026-12-15): 180
+            // contacts, 548 rows, 138k stack numbers. These sizes leave 1.7–7× headroom (a step
+            // that still runs out is an error, not a crash). Fewer rows would make resets cheaper
+            // (njmax 700: 6.2 ms a reset instead of 8.1, `cargo bench --bench reset`), but 548
+            // rows were seen; the stack, 0.4 M instead of 1 M, made no measurable difference.
             .child(Element::new("size").attr("nconmax", "300").attr("njmax", "1000").attr("nstack", "1000000")
                     // Per-simulation collision switches for the grasp (see mujoco/guard.c).
                     .attr("nuserdata", "2"))

@@ -83,6 +83,10 @@ const FRIDGE_CLEAR_STEPS: usize = 3;
 /// Draw the hand back this far after releasing, for at most so many steps.
 const RETRACT: f64 = 0.12;
 const MAX_RETRACT_STEPS: usize = 12;
+/// Mobile: the base backs away from the work this many steps after the release (the drawer's
+/// speed), so that the arm folds to rest clear of it: at the fridge the elbow rises past the
+/// door's face on the way to rest and, from where the sweep ends, knocks a closed door open.
+const BACK_OFF_STEPS: usize = 15;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Phase {
@@ -113,6 +117,8 @@ pub struct ArticulatedOracle {
     /// Where to draw the hand back to after the release, and the steps spent on it.
     retract_to: Option<Vector3<f64>>,
     retract_steps: usize,
+    /// Steps since the release (see [`Self::back_off`]).
+    back_off_steps: usize,
     /// Steps spent drawing the hand off the door's edge before letting go.
     clear_steps: usize,
     /// The hand has been at the approach point beyond the door's edge.
@@ -135,6 +141,7 @@ impl ArticulatedOracle {
             sweep_in_reach: false,
             retract_to: None,
             retract_steps: 0,
+            back_off_steps: 0,
             clear_steps: 0,
             at_approach_point: false,
         }
@@ -243,19 +250,27 @@ impl ArticulatedOracle {
                 let error = to - s.ee_position();
                 if error.norm() < CLOSE_ENOUGH || self.retract_steps > MAX_RETRACT_STEPS {
                     self.phase = Phase::Rest;
-                    return toward_rest_pose(s);
+                    return self.act(s);
                 }
                 // Past the door's edge, the gripper's pitch does not matter (and holding it costs
                 // the sweep its speed); at a drawer it does.
                 let mut action = if self.skill.is_fridge() { reach(s, error) } else { reach_pointing(s, error, self.pointing(s)) }.unwrap_or(still);
-                if self.mobile && !self.skill.is_fridge() {
-                    // Step back from the drawer too, so that the arm folds to rest clear of it.
-                    action[0] = -DRAWER_BASE_SPEED as f32;
-                }
+                action[0] = self.back_off();
                 action
             }
-            Phase::Rest => toward_rest_pose(s),
+            Phase::Rest => {
+                let mut action = toward_rest_pose(s);
+                action[0] = self.back_off();
+                action
+            }
         }
+    }
+
+    /// The base's linear command after the release: backing away (mobile) for the first
+    /// [`BACK_OFF_STEPS`] steps, still after.
+    fn back_off(&mut self) -> f32 {
+        self.back_off_steps += 1;
+        if self.mobile && self.back_off_steps <= BACK_OFF_STEPS { -DRAWER_BASE_SPEED as f32 } else { 0.0 }
     }
 
     /// Where the hand grasps: 10 cm out from a drawer's handle (within the grasp's reach, and
