@@ -76,14 +76,19 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
 }
 
 #[test]
-fn evaluation_with_the_same_seeds_gives_identical_json_and_each_seed_its_own_start() {
+fn evaluation_with_the_same_seeds_gives_identical_json_on_any_number_of_threads_and_each_seed_its_own_start() {
     use m3::chain::report::evaluate;
     use m3::episode::Split;
     let methods = vec![Method::every_seed(Path::new("configs/methods/oracle.toml")).unwrap()];
     let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap();
     let episodes = &episodes[..1];
-    let run = || evaluate(Task::SetTable, Split::CrossConfiguration, &methods, episodes, &[3, 4], |_| {}).unwrap();
-    let (first, second) = (run(), run());
+    let run = |threads| {
+        let mut seen = 0;
+        let report = evaluate(Task::SetTable, Split::CrossConfiguration, &methods, episodes, &[3, 4], threads, |_| seen += 1).unwrap();
+        assert_eq!(seen, 2, "one call per episode run");
+        report
+    };
+    let (first, second) = (run(1), run(2));
     assert_eq!(serde_json::to_string(&first).unwrap(), serde_json::to_string(&second).unwrap());
     let runs = &first.methods[0].runs;
     assert_eq!(runs.iter().map(|r| r.evaluation_seed).collect::<Vec<_>>(), vec![3, 4]);

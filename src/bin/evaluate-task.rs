@@ -45,6 +45,10 @@ struct Args {
     /// run and episode) and .png (completion per stage, one line per method), written atomically.
     #[arg(long, default_value = "out/evaluation")]
     out: PathBuf,
+    /// Episodes run at a time, each on its own thread (default: every core, shared among the
+    /// processes on this machine under mpirun). The report does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
     /// Also film the first episode of the first method (its first training and evaluation
     /// seeds) as a GIF here: third-person RGB beside head depth.
     #[arg(long)]
@@ -68,7 +72,9 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     let share = (total + workers.count() - 1 - workers.rank()) / workers.count();
     let bar = if workers.is_leader() { ProgressBar::new(share as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
-    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, |method| {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
+    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, |method| {
         bar.set_message(method.to_string());
         bar.inc(1);
     })?;

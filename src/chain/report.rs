@@ -67,16 +67,27 @@ fn stage_rates(names: &[String], runs: &[Run]) -> Vec<StageRate> {
 }
 
 /// Evaluates each method (given once per training seed) on `episodes` from each evaluation
-/// seed's starts; `on_episode` is called after every episode (a progress bar).
-pub fn evaluate(task: Task, split: Split, methods: &[Vec<Method>], episodes: &[Episode], seeds: &[u64], on_episode: impl FnMut(&str)) -> Result<Report, ChainError> {
-    let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, on_episode)?;
+/// seed's starts, `threads` episodes at a time; `on_episode` is called after every episode (a
+/// progress bar).
+pub fn evaluate(
+    task: Task,
+    split: Split,
+    methods: &[Vec<Method>],
+    episodes: &[Episode],
+    seeds: &[u64],
+    threads: usize,
+    on_episode: impl FnMut(&str),
+) -> Result<Report, ChainError> {
+    let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, threads, on_episode)?;
     Ok(report.expect("a worker alone is the leader"))
 }
 
 /// `evaluate` shared among `workers` (all call it with the same arguments): each runs every
-/// `count`-th episode run, and the leader gathers them into the report (`None` elsewhere), the
-/// same as one process would write, since an episode's result depends only on its episode,
-/// method and seed. `on_episode` is called after each of this worker's episodes.
+/// `count`-th episode run, `threads` at a time, and the leader gathers them into the report
+/// (`None` elsewhere), the same as one process on one thread would write, since an episode's
+/// result depends only on its episode, method and seed. `on_episode` is called after each of
+/// this worker's episodes, on the calling thread.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_together(
     task: Task,
     split: Split,
@@ -84,16 +95,14 @@ pub fn evaluate_together(
     episodes: &[Episode],
     seeds: &[u64],
     workers: &dyn Workers,
-    mut on_episode: impl FnMut(&str),
+    threads: usize,
+    on_episode: impl FnMut(&str),
 ) -> Result<Option<Report>, ChainError> {
     // Every (method, training seed, evaluation seed, episode), in report order.
     let jobs: Vec<(&Method, u64, &Episode)> =
         methods.iter().flatten().flat_map(|method| seeds.iter().flat_map(move |&seed| episodes.iter().map(move |episode| (method, seed, episode)))).collect();
-    let mut mine = Vec::new();
-    for (index, (method, seed, episode)) in jobs.iter().enumerate().skip(workers.rank()).step_by(workers.count()) {
-        mine.push((index, run_episode(episode, method, *seed)?));
-        on_episode(&method.name);
-    }
+    let indices: Vec<usize> = (workers.rank()..jobs.len()).step_by(workers.count()).collect();
+    let mine = run_in_parallel(&jobs, &indices, threads, on_episode)?;
     let bytes = serde_json::to_vec(&mine).expect("plain data serializes");
     let Some(gathered) = workers.gather_bytes(&bytes) else { return Ok(None) };
     let mut results: Vec<Option<EpisodeResult>> = vec![None; jobs.len()];
@@ -123,6 +132,57 @@ pub fn evaluate_together(
         reports.push(MethodReport { method: name, stages: stage_rates(&names, &runs), runs });
     }
     Ok(Some(Report { task, split, episodes: episodes.len(), evaluation_seeds: seeds.to_vec(), methods: reports }))
+}
+
+/// Runs the episode runs `indices` of `jobs` on `threads` threads (each episode builds its own
+/// simulation and renderer), calling `on_episode` on this thread as each ends; their results by
+/// index, in index order. An error stops the threads taking new runs, and the error of the
+/// earliest failed run comes back.
+fn run_in_parallel(
+    jobs: &[(&Method, u64, &Episode)],
+    indices: &[usize],
+    threads: usize,
+    mut on_episode: impl FnMut(&str),
+) -> Result<Vec<(usize, EpisodeResult)>, ChainError> {
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    let mut done = Vec::with_capacity(indices.len());
+    let mut errors = Vec::new();
+    std::thread::scope(|scope| {
+        for _ in 0..threads.clamp(1, indices.len().max(1)) {
+            let sender = sender.clone();
+            let (next, failed) = (&next, &failed);
+            scope.spawn(move || {
+                while !failed.load(Ordering::Relaxed) {
+                    let Some(&index) = indices.get(next.fetch_add(1, Ordering::Relaxed)) else { break };
+                    let (method, seed, episode) = jobs[index];
+                    let result = run_episode(episode, method, seed);
+                    failed.fetch_or(result.is_err(), Ordering::Relaxed);
+                    if sender.send((index, result)).is_err() {
+                        break;
+                    }
+                }
+            });
+        }
+        // The threads' senders are all that is left: the loop ends when the last one ends.
+        drop(sender);
+        for (index, result) in receiver {
+            match result {
+                Ok(result) => {
+                    on_episode(&jobs[index].0.name);
+                    done.push((index, result));
+                }
+                Err(e) => errors.push((index, e)),
+            }
+        }
+    });
+    if let Some((_, e)) = errors.into_iter().min_by_key(|(index, _)| *index) {
+        return Err(e);
+    }
+    done.sort_by_key(|(index, _)| *index);
+    Ok(done)
 }
 
 impl Report {

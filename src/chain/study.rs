@@ -187,7 +187,7 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
             let started = Instant::now();
             let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
             let episodes = &episodes[..config.episodes.min(episodes.len())];
-            if let Some(report) = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, |_| watch.episode())? {
+            if let Some(report) = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, threads, |_| watch.episode())? {
                 report.write(&reports)?;
             }
             timings.add(what, started.elapsed().as_secs_f64());
