@@ -13,7 +13,7 @@ use m3::chain::report::evaluate_together;
 use m3::chain::runner::run_episode_watched;
 use m3::chain::video::Recorder;
 use m3::chain::Method;
-use m3::distributed::{Workers, launch};
+use m3::distributed::{Workers, launch, threads_per_worker};
 use m3::episode::{Split, Task, read_episodes, split_path};
 
 #[derive(Parser, Debug)]
@@ -72,8 +72,7 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     let share = (total + workers.count() - 1 - workers.rank()) / workers.count();
     let bar = if workers.is_leader() { ProgressBar::new(share as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
+    let threads = threads_per_worker(args.threads, workers);
     let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, |method| {
         bar.set_message(method.to_string());
         bar.inc(1);

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::chain::study::{StudyConfig, StudyWatcher, run_study};
-use m3::distributed::{Workers, launch};
+use m3::distributed::{Workers, launch, threads_per_worker};
 use m3::rl::train::keep_freed_memory;
 
 #[derive(Parser, Debug)]
@@ -60,8 +60,7 @@ impl StudyWatcher for Bar {
 fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     keep_freed_memory();
     let config = StudyConfig::from_file(&args.study)?;
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
+    let threads = threads_per_worker(args.threads, workers);
     let mut bar = Bar { bar: ProgressBar::hidden(), leader: workers.is_leader() };
     let progress = run_study(&config, &args.out, threads, workers, &mut bar)?;
     bar.bar.finish_and_clear();

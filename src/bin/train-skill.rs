@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::rl::config::TrainConfig;
-use m3::distributed::{Workers, launch};
+use m3::distributed::{Workers, launch, threads_per_worker};
 use m3::rl::train::{TrainOptions, keep_freed_memory, train_together};
 use m3::task::EnvConfig;
 
@@ -58,8 +58,7 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     if let Some(envs) = args.num_envs {
         config.ppo.num_envs = envs;
     }
-    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let threads = args.threads.unwrap_or_else(|| (cores / workers.local_count()).max(1));
+    let threads = threads_per_worker(args.threads, workers);
     let options = TrainOptions { skill_path: args.skill.clone(), skill, train: config, seed: args.seed, out: args.out.clone(), resume: args.resume, threads, stop_after: args.stop_after };
     let bar = if workers.is_leader() { ProgressBar::new(options.train.total_steps) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} steps {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));

@@ -104,6 +104,15 @@ pub fn launch() -> Result<Box<dyn Workers>, DistributedError> {
     }
 }
 
+/// The threads this process may use: `requested`, or by default its share of this machine's
+/// cores among the workers running on it (at least one).
+pub fn threads_per_worker(requested: Option<usize>, workers: &dyn Workers) -> usize {
+    requested.unwrap_or_else(|| {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        (cores / workers.local_count()).max(1)
+    })
+}
+
 /// A checksum of `values`' bits: workers compare theirs to prove they hold the same parameters.
 pub fn checksum(values: &[f32]) -> u64 {
     let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_bits().to_le_bytes()).collect();
