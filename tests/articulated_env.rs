@@ -170,7 +170,7 @@ fn a_held_door_turns_by_the_angle_the_hand_turns_around_its_hinge() {
 fn the_oracles_open_and_close_drawers_and_the_fridge() {
     // Fixed starts per mobile variant, until two successes (each success checked): the oracles
     // prove the subtasks can be done; their rates over 100 starts are in BENCHMARKS.md (the
-    // Close-fridge oracle's is the lowest, about 60%).
+    // Close-fridge oracle's is the lowest, 89%).
     for name in ["open_drawer_mobile", "close_drawer_mobile", "open_fridge_mobile", "close_fridge_mobile"] {
         let mut env = RearrangeEnv::new(skill_config(name)).unwrap();
         let mut successes = 0;

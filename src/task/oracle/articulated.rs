@@ -6,13 +6,13 @@
 //! (driving) the base, or with the arm alone when the base may not move, release at the goal,
 //! draw the hand back out and return to the rest pose.
 //!
-//! Fridge: stand where the arm can sweep the door's whole way (planned for the shortest drive
-//! and turn there), bring the hand past the door's free edge (coming at it from farther out, so
+//! Fridge: stand where the arm can sweep the door's first 0.3 rad (planned for the shortest
+//! drive and turn there), bring the hand past the door's free edge (coming at it from farther out, so
 //! that it never reaches through the door) and take the handle, then sweep the door around the
 //! hinge 0.04 rad per step, the base carrying the hand's motion along its heading and turning to
 //! face it while the arm aims from where the base takes it; draw the hand off the edge, let go,
-//! and return to rest. A door open too wide for any one stance is started from a stance on a
-//! circle around the hinge, the base following the hand from there.
+//! and return to rest. Where no cell has that much in reach, the stance lies on a circle around
+//! the hinge.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
@@ -40,12 +40,17 @@ const DRAWER_BASE_SPEED: f64 = 0.4;
 const FRIDGE_GRIP: [f64; 3] = [0.06, -0.84, 1.0];
 /// Fallback stance in the fridge's frame (m) for opening.
 const FRIDGE_OPEN_STANCE: [f64; 2] = [1.3, -0.6];
-/// Closing a door open too wide for one stance, the base starts on a circle this far from the
-/// hinge (m), this much (rad) behind the hand's angle around it in the closing direction, within
-/// these angles (fridge frame, rad) that keep it in front of the fridge and in the allowed region.
+/// Closing a door where no cell has the sweep's start in reach, the base starts on a circle
+/// this far from the hinge (m), this much (rad) behind the hand's angle around it in the closing
+/// direction, within these angles (fridge frame, rad) that keep it in front of the fridge and in
+/// the allowed region.
 const FRIDGE_CLOSE_CIRCLE: f64 = 1.6;
 const FRIDGE_CLOSE_LAG: f64 = 0.15;
 const FRIDGE_CLOSE_ANGLES: (f64, f64) = (-1.17, 0.8);
+/// The stance at the fridge has the door's first this much of its way (rad) in reach, the base
+/// following the hand after. (Asking for the whole way, from the few cells that have it, made
+/// Close fridge mobile 59%, against 89% with 0.3, 85% with 0.15 and 81% with 0.5.)
+const STANCE_SWEEP: f64 = 0.3;
 /// Sweeping the door (mobile), the base keeps the hand this far ahead of it (m), closing
 /// this fraction of the difference per step.
 const DOOR_HAND_AHEAD: f64 = 0.7;
@@ -112,7 +117,7 @@ pub struct ArticulatedOracle {
     last_base: Option<BasePose>,
     arrived: bool,
     approach_steps: usize,
-    /// The fridge: the stance cells are ones the whole sweep is in reach from.
+    /// The fridge: the stance cells are ones the sweep's start is in reach from.
     sweep_in_reach: bool,
     /// Where to draw the hand back to after the release, and the steps spent on it.
     retract_to: Option<Vector3<f64>>,
@@ -380,9 +385,11 @@ impl ArticulatedOracle {
         (frame * Point3::new(x, y, 0.0)).coords
     }
 
-    /// The door angles the hand sweeps through, from `joint` to where it lets go.
+    /// The door angles the hand sweeps through from the stance, from `joint` toward where it
+    /// lets go, [`STANCE_SWEEP`] at most.
     fn sweep(&self, joint: f64) -> Vec<f64> {
-        let end = if self.skill.opens() { self.params.goal - 0.4 * self.params.tolerance } else { self.params.goal + 0.4 * self.params.tolerance };
+        let release = if self.skill.opens() { self.params.goal - 0.4 * self.params.tolerance } else { self.params.goal + 0.4 * self.params.tolerance };
+        let end = joint + (release - joint).clamp(-STANCE_SWEEP, STANCE_SWEEP);
         let n = ((end - joint).abs() / 0.1).ceil().max(1.0) as usize;
         (0..=n).map(|i| joint + (end - joint) * i as f64 / n as f64).collect()
     }
@@ -393,8 +400,8 @@ impl ArticulatedOracle {
         [hinge.x + r * (q + phase).cos(), hinge.y + r * (q + phase).sin()]
     }
 
-    /// The cells from which the arm can sweep the door from `joint` to the goal without the
-    /// base moving: every grasp point along the way within reach, the base clear of the door.
+    /// The cells from which the arm can sweep the door through [`Self::sweep`] without the base
+    /// moving: every grasp point along the way within reach, the base clear of the door.
     fn sweep_stances(&self, s: &EnvState, joint: f64) -> Vec<crate::scene::Cell> {
         let Some(index) = s.work_handle else { return Vec::new() };
         let frame = s.apartment.articulations[index].furniture_frame;
