@@ -7,12 +7,12 @@
 //! draw the hand back out and return to the rest pose.
 //!
 //! Fridge: stand where the arm can sweep the door's first 0.3 rad (planned for the shortest
-//! drive and turn there), bring the hand past the door's free edge (coming at it from farther out, so
-//! that it never reaches through the door) and take the handle, then sweep the door around the
-//! hinge 0.04 rad per step, the base carrying the hand's motion along its heading and turning to
-//! face it while the arm aims from where the base takes it; draw the hand off the edge, let go,
-//! and return to rest. Where no cell has that much in reach, the stance lies on a circle around
-//! the hinge.
+//! drive and turn there), bring the hand past the door's free edge (coming at it from farther
+//! out, so that it never reaches through the door) and take the handle, then sweep the door
+//! around the hinge 0.04 rad per step, the base carrying the hand's motion along its heading
+//! and turning to face it while the arm aims from where the base takes it; draw the hand off
+//! the edge, let go, and return to rest. Where no cell has that much in reach, the stance lies
+//! on a circle around the hinge.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
