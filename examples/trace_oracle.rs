@@ -28,6 +28,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     let mut oracle = Oracle::for_config(&config);
     let s = env.state().expect("reset made a state");
     println!("receptacle {} goal {:.3?} target {:.3?}", s.work_receptacle, s.goal.as_slice(), s.target_position().as_slice());
+    if let Some(container) = s.apartment.container_of(&s.work_receptacle) {
+        let t = container.furniture_frame.inverse_transform_point(&Point3::from(s.target_position()));
+        println!("target in its furniture's frame ({:.3},{:.3},{:.3})", t.x, t.y, t.z);
+    }
     loop {
         let action = oracle.act(env.state().expect("a state"));
         let result = env.step(&action)?;

@@ -77,6 +77,29 @@ fn grasping_the_drawer_pays_the_bonus_and_pulling_it_pays_twice_its_progress() {
 }
 
 #[test]
+fn a_pulled_drawer_carries_what_stands_in_it() {
+    let (mut env, work) = drawer_env();
+    hand_at_handle(&mut env, work, 0.1);
+    env.step(&with_gripper(1.0)).unwrap();
+    let s = env.state().unwrap();
+    let out = s.apartment.articulations[work].handle_frame.rotation * Vector3::x();
+    assert_eq!(s.work_receptacle, s.apartment.articulations[work].shape.name, "the target stands in the drawer");
+    let (q0, object0) = (s.work_joint().unwrap(), s.target_position());
+    let mut back = STILL;
+    back[0] = -0.4;
+    for _ in 0..20 {
+        env.step(&back).unwrap();
+    }
+    let s = env.state().unwrap();
+    let (opened, carried) = (s.work_joint().unwrap() - q0, (s.target_position() - object0).dot(&out));
+    assert!(opened > 0.3, "the drawer opened {opened} m");
+    // Friction carries it (the drawer moves at the speed it is pulled at, not by teleports),
+    // slipping a few centimetres as it starts.
+    assert!(carried > 0.8 * opened && carried < opened + 0.03, "the object came {carried} m out with a drawer opened {opened} m");
+    assert!((s.target_position().z - object0.z).abs() < 0.01, "and stayed on the drawer's floor");
+}
+
+#[test]
 fn letting_go_before_the_drawer_is_open_fails() {
     let (mut env, work) = drawer_env();
     hand_at_handle(&mut env, work, 0.05);

@@ -23,6 +23,36 @@ fn a_prepare_groceries_episode_runs_every_step_and_repeats_exactly() {
 }
 
 #[test]
+fn physics_that_diverge_while_the_arm_resets_end_the_episode_there() {
+    use m3::chain::runner::run_episode_watched;
+    let method = Method::from_file(Path::new("configs/methods/oracle.toml")).unwrap();
+    let episode = read_episodes(Path::new("episodes/tidy_house/cross_configuration.jsonl.gz")).unwrap().remove(0);
+    let mut seen = Vec::new();
+    let clean = run_episode_watched(&episode, &method, 0, &mut |s| {
+        seen.push(s.steps);
+        Ok(())
+    })
+    .unwrap();
+    let first = clean.outcomes[0].steps;
+    assert!(clean.outcomes.len() > 1 && seen.len() > first + 2);
+    // Two steps into the arm's reset after the first skill, the velocities go bad: MuJoCo
+    // throws the state away (back to the model's first state) at the next step.
+    let poison = seen[first + 1];
+    let result = run_episode_watched(&episode, &method, 0, &mut |s| {
+        if s.steps == poison {
+            s.scene.data.qvel_mut()[0] = f64::NAN;
+        }
+        Ok(())
+    })
+    .unwrap();
+    let labels: Vec<(String, String)> = result.outcomes.iter().map(|o| (o.step.clone(), o.ending.to_string())).collect();
+    let first_step = clean.outcomes[0].step.clone();
+    let expected = vec![(first_step.clone(), "done".to_string()), (format!("arm reset after {first_step}"), "diverged".to_string())];
+    assert_eq!(labels, expected, "no skill goes on in a reset world");
+    assert_eq!(result.stages_completed, 0);
+}
+
+#[test]
 fn a_bad_method_config_is_a_one_line_error() {
     let dir = std::env::temp_dir().join(format!("m3-methods-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

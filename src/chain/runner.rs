@@ -484,11 +484,14 @@ impl EpisodeRun {
     }
 
     /// Runs one skill (see [`run_skill`]), records how it ended, and then (unless the physics
-    /// diverged) releases what `release` says to and resets the arm; false once diverged.
+    /// diverged) releases what `release` says to and resets the arm; false once diverged, in
+    /// the skill or in the arm's reset after it (recorded as a step of its own: MuJoCo puts a
+    /// diverged simulation back to the model's first state, which no skill should go on in).
     fn run(&mut self, label: String, driver: Driver, config: &EnvConfig, rule: Rule, release: bool, watch: &mut Watcher) -> Result<bool, ChainError> {
         let budget = self.budget();
         let (ending, taken) = run_skill(&mut self.state, driver, self.renderer.as_mut(), config, rule, &mut self.progress, budget, watch)?;
         self.steps += taken;
+        let reset_label = format!("arm reset after {label}");
         self.outcomes.push(StepOutcome { step: label, ending, steps: taken });
         if ending == Ending::Diverged {
             return Ok(false);
@@ -497,8 +500,12 @@ impl EpisodeRun {
             self.state.grasp.release(&mut self.state.scene.data);
         }
         let budget = self.budget();
-        self.steps += reset_arm(&mut self.state, &mut self.progress, budget, watch)?;
-        Ok(true)
+        let (taken, diverged) = reset_arm(&mut self.state, &mut self.progress, budget, watch)?;
+        self.steps += taken;
+        if diverged {
+            self.outcomes.push(StepOutcome { step: reset_label, ending: Ending::Diverged, steps: taken });
+        }
+        Ok(!diverged)
     }
 
     /// Notes a skill the task's step limit left no time for.
@@ -683,23 +690,23 @@ fn ended_by_rule(skill: Skill, seen: Seen) -> bool {
 }
 
 /// Sets the arm's PD targets to the rest pose and lets it settle for [`ARM_RESET_STEPS`] steps
-/// (or what is left of the task's budget); returns the steps taken.
-fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<usize, ChainError> {
+/// (or what is left of the task's budget); returns the steps taken and whether the physics
+/// diverged (which ends the reset).
+fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<(usize, bool), ChainError> {
     let data = &mut state.scene.data;
     let deltas: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| rest - now).collect();
     state.robot.add_to_arm_targets(data, &deltas);
     let still = Action::still();
-    let steps = ARM_RESET_STEPS.min(budget);
-    for _ in 0..steps {
+    for taken in 0..ARM_RESET_STEPS.min(budget) {
         match state.control_step(&still, GripperMask::NoRelease) {
             Ok(_) => {}
-            Err(TaskError::Diverged(_)) => break,
+            Err(TaskError::Diverged(_)) => return Ok((taken + 1, true)),
             Err(e) => return Err(e.into()),
         }
         progress.update(state);
         watch(state)?;
     }
-    Ok(steps)
+    Ok((ARM_RESET_STEPS.min(budget), false))
 }
 
 #[cfg(test)]

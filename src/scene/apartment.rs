@@ -73,6 +73,16 @@ fn navigation_grid(walls: &[Rect], furniture: &[Placement], extra: &[Rect]) -> N
     NavGrid::build([-t, -t], [WIDTH + t, DEPTH + t], &obstacles, ROBOT_RADIUS)
 }
 
+/// The footprint of drawer `drawer` open `q` m, where it stands out of its furniture: 0.74 m
+/// wide, from the front of the top (3 cm behind the closed handle, which its handle frame sits
+/// at) to the handle (`furniture.rs`).
+fn drawer_footprint(drawer: &Articulation, q: f64) -> Rect {
+    let (half_width, front) = (0.37, -0.03);
+    let middle = drawer.handle_frame * nalgebra::Point3::new(0.5 * (front + q), 0.0, 0.0);
+    let (_, _, yaw) = drawer.handle_frame.rotation.euler_angles();
+    Rect { x: middle.x, y: middle.y, yaw, half: [0.5 * (q - front), half_width] }
+}
+
 /// The footprint of door `door` open `q` rad: its leaf (0.8 m, with the handle 0.07 m thick)
 /// turned about its hinge. The hinge is where the handle's offset says the leaf starts: the
 /// closed handle lies 0.735 m along the leaf from it (`furniture.rs`).
@@ -183,6 +193,15 @@ pub struct Articulation {
 }
 
 impl Articulation {
+    /// Its footprint open `q` (m or rad): a door's leaf turned about its hinge, or the part of
+    /// a drawer that stands out of its furniture.
+    pub fn footprint(&self, q: f64) -> Rect {
+        match self.shape.kind {
+            super::ArticulationKind::Drawer => drawer_footprint(self, q),
+            super::ArticulationKind::Door => door_footprint(self, q),
+        }
+    }
+
     /// The frame the regions in front of it are given in (hab-m3-facts.md): a drawer's handle
     /// (closed), a door's furniture.
     pub fn region_frame(&self) -> Isometry3<f64> {
@@ -388,13 +407,21 @@ impl Apartment {
             .filter(|a| a.shape.kind == super::ArticulationKind::Door)
             .filter_map(|a| Some((a, *joints.get(&a.shape.joint)?)))
             .filter(|&(_, q)| q > DOOR_CLOSED)
-            .map(|(a, q)| door_footprint(a, q))
+            .map(|(a, q)| a.footprint(q))
             .collect();
         // The same doors give the same grid: building it is a fifth of a reset.
         if doors != self.doors_in_grid {
             self.grid = navigation_grid(&self.walls, &self.furniture, &doors);
             self.doors_in_grid = doors;
         }
+    }
+
+    /// The navigation grid with `extra` obstacles besides the doors it holds: for planning
+    /// the base's way around what the grid leaves out, such as an open drawer (the base drives
+    /// on under one; its torso and shoulder meet it).
+    pub fn grid_with(&self, extra: &[Rect]) -> NavGrid {
+        let obstacles: Vec<Rect> = self.doors_in_grid.iter().chain(extra).copied().collect();
+        navigation_grid(&self.walls, &self.furniture, &obstacles)
     }
 
     /// Every receptacle and handle has navigable cells within [`REACH`] in the plane.
@@ -531,6 +558,29 @@ mod tests {
         assert!(copied.grid.navigable_cells().count() < closed, "the open door takes cells");
         copied.open_doors(&BTreeMap::new());
         assert_eq!(format!("{copied:?}"), format!("{built:?}"), "closed again, the grid is the closed one");
+    }
+
+    #[test]
+    fn an_open_drawer_stands_out_of_its_counter_and_a_planning_grid_keeps_clear_of_it() {
+        let apartment = Apartment::new(0, 0).unwrap();
+        let drawer = apartment.articulations.iter().find(|a| a.shape.kind == super::super::ArticulationKind::Drawer).unwrap();
+        let (out, q) = (drawer.handle_frame.rotation * Vector3::x(), 0.45);
+        let handle = drawer.handle_frame.translation.vector;
+        let footprint = drawer.footprint(q);
+        let at = |along: f64, across: f64| {
+            let p = handle + out * along + drawer.handle_frame.rotation * Vector3::y() * across;
+            footprint.distance(p.x, p.y)
+        };
+        assert_eq!(at(0.2, 0.0), 0.0, "the open drawer covers the floor in front of its closed handle");
+        assert_eq!(at(0.44, 0.36), 0.0, "to its handle, across its width");
+        assert!((at(0.55, 0.0) - 0.1).abs() < 1e-9, "and ends at the handle, 0.45 m out");
+        assert!((at(0.2, 0.47) - 0.1).abs() < 1e-9, "0.74 m wide");
+        let planning = apartment.grid_with(&[footprint]);
+        let in_front = handle + out * 0.6;
+        let cell = apartment.grid.cell_at(in_front.x, in_front.y).unwrap();
+        assert!(apartment.grid.is_navigable(cell), "the environment's grid leaves the drawer out");
+        assert!(!planning.is_navigable(cell), "a base there would stand within its radius of the drawer");
+        assert!(planning.navigable_cells().count() < apartment.grid.navigable_cells().count());
     }
 
     #[test]

@@ -5,9 +5,13 @@
 //! moved along it (slide) or around it (hinge) since the grasp, so it does not jump to the
 //! gripper, and a pull across the joint makes the handle slip away from the gripper.
 //!
-//! What is held is moved kinematically before every physics step (its joint set, its velocity
-//! zeroed), so it still pushes what it meets, but it does not touch the robot holding it: the
-//! contact filter in `mujoco/guard.c` reads the held body from the simulation's user numbers.
+//! What is held is moved kinematically before every physics step (its joint set), so it still
+//! pushes what it meets, but it does not touch the robot holding it: the contact filter in
+//! `mujoco/guard.c` reads the held body from the simulation's user numbers. A held object's
+//! velocity is zeroed, and a held door's; a held drawer's joint is given the velocity it moves
+//! at over the control step, so that friction carries what stands in the drawer (with its
+//! velocity zeroed, a pulled drawer slides out from under it). A door carries nothing, and
+//! let go with its swing's speed it would swing on.
 //! The shared MuJoCo model is not changed (welds would need a model per environment in MuJoCo 2.2).
 
 use nalgebra::{Isometry3, UnitQuaternion, Vector3};
@@ -80,8 +84,14 @@ impl Handle {
 
     /// Sets the joint (clamped to its range) and stops it.
     pub fn set_position(&self, data: &mut Data, q: f64) {
-        data.qpos_mut()[self.qpos] = q.clamp(self.range[0], self.range[1]);
-        data.qvel_mut()[self.dof] = 0.0;
+        self.set_moving(data, q, 0.0);
+    }
+
+    /// Sets the joint (clamped to its range) moving at `velocity`, stopped at its range's ends.
+    fn set_moving(&self, data: &mut Data, q: f64, velocity: f64) {
+        let clamped = q.clamp(self.range[0], self.range[1]);
+        data.qpos_mut()[self.qpos] = clamped;
+        data.qvel_mut()[self.dof] = if clamped == q { velocity } else { 0.0 };
     }
 
     /// World position of the handle.
@@ -118,8 +128,9 @@ enum Held {
     /// The object's orientation in the world: a held object keeps it (its position is the
     /// end-effector's), so it is put down as it was picked up, upright, however the wrist turns.
     Object { index: usize, rotation: UnitQuaternion<f64> },
-    /// The joint position and end-effector position at the grasp.
-    Handle { index: usize, joint: f64, end_effector: Vector3<f64> },
+    /// The joint position and end-effector position at the grasp, and the joint position at
+    /// the start of the control step.
+    Handle { index: usize, joint: f64, end_effector: Vector3<f64>, step_start: f64 },
 }
 
 /// For this many control steps after a release (a third of a second), what was let go still
@@ -186,7 +197,8 @@ impl Grasp {
             Grip::Object(index) => self.attach(index, data, end_effector)?,
             Grip::Handle(index) => {
                 let handle = self.handles[index];
-                self.held = Some(Held::Handle { index, joint: handle.position(data), end_effector: ee });
+                let joint = handle.position(data);
+                self.held = Some(Held::Handle { index, joint, end_effector: ee, step_start: joint });
                 self.letting_go = None;
                 set_held_body(data, Some(handle.body));
             }
@@ -214,9 +226,13 @@ impl Grasp {
         self.held = None;
     }
 
-    /// Counts a control step: once the release's grace is over, what was let go touches the
+    /// Counts a control step (call before its physics steps): a held handle's joint is where
+    /// the step starts from; once the release's grace is over, what was let go touches the
     /// robot again.
     pub fn tick(&mut self, data: &mut Data) {
+        if let Some(Held::Handle { index, step_start, .. }) = &mut self.held {
+            *step_start = self.handles[*index].position(data);
+        }
         if let Some((body, steps)) = self.letting_go {
             if steps <= 1 {
                 self.letting_go = None;
@@ -237,10 +253,11 @@ impl Grasp {
                 let pose = Isometry3::from_parts(end_effector.translation, rotation);
                 self.objects[index].set_pose(data, &pose);
             }
-            Some(Held::Handle { index, joint, end_effector: at_grasp }) => {
+            Some(Held::Handle { index, joint, end_effector: at_grasp, step_start }) => {
                 let handle = &self.handles[index];
                 let q = joint + handle.motion(data, &at_grasp, &end_effector.translation.vector);
-                handle.set_position(data, q);
+                let velocity = if handle.hinge { 0.0 } else { (q - step_start) / crate::task::state::CONTROL_DT };
+                handle.set_moving(data, q, velocity);
             }
             None => {}
         }

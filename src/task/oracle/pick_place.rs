@@ -4,7 +4,9 @@
 //! object with damped least-squares inverse kinematics on MuJoCo's Jacobian (hovering 25 cm above
 //! first; the abstract grasp reaches 15 cm), grasp (Pick) or release 3 cm above the goal (Place),
 //! lift 20 cm, back the base away (mobile), move in a straight line to the rest position, then
-//! match the rest pose joint by joint.
+//! match the rest pose joint by joint. Coming to an open drawer, the base plans its way with the
+//! drawer in it (the environment's grid leaves drawers out: the base passes under one, but its
+//! torso and shoulder meet it) and stands across from the drawer.
 //!
 //! A fridge shelf has a shelf above it, and the arm's rest pose holds the forearm at the top
 //! shelf's height 0.56 m ahead of the base: there the base stands 0.65–0.85 m off the fridge's
@@ -45,6 +47,11 @@ const SHELF_ABOVE: f64 = 0.03;
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
+/// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
+/// of an open drawer's walls.
+const SHOULDER_REACH: f64 = 0.2;
+/// Half the width of a drawer (m, `scene/furniture.rs`).
+const DRAWER_HALF_WIDTH: f64 = 0.37;
 /// At a fridge shelf the gripper points in and this much down (rad): the wrist then stays below
 /// the shelf above, and the arm turns less from its rest pose (the gripper pointing down and
 /// back) than to level, which it begins to do while the base drives to the fridge.
@@ -157,6 +164,9 @@ pub struct PickPlaceOracle {
     left_shelf: bool,
     back_steps: usize,
     carry_steps: usize,
+    /// The grid the base plans on where it differs from the environment's: with the open
+    /// drawer the skill works at standing in the way. Made with the field.
+    planning: Option<crate::scene::NavGrid>,
     /// The base's speed scale (0 for the stationary variant: the base must stay).
     base_scale: f64,
 }
@@ -178,6 +188,7 @@ impl PickPlaceOracle {
             left_shelf: false,
             back_steps: 0,
             carry_steps: 0,
+            planning: None,
             base_scale,
         }
     }
@@ -290,11 +301,11 @@ impl PickPlaceOracle {
         if self.mobile() && !self.stranded && !self.hovered && !self.in_ring(s, base, object) {
             // Straight to the ring cell reached soonest (turns included), else along the
             // ring's geodesic field.
-            let field = &self.field;
+            let (field, grid) = (&self.field, self.planning.as_ref().unwrap_or(&s.grid));
             let plan = self.plan.get_or_insert_with(|| {
                 let cells = field.as_ref().map_or(&[][..], |f| &f.1[..]);
                 let facing = |x: f64, y: f64| (object.y - y).atan2(object.x - x);
-                plan_straight_approach(s, base, cells, facing, FACING, |_, _| true)
+                plan_straight_approach(s, base, cells, facing, FACING, |x, y| crate::robot::Footprint::is_free(grid, x, y))
             });
             match plan.as_mut().and_then(|p| drive_straight(p, base, last)) {
                 Some((linear, angular)) => {
@@ -377,8 +388,11 @@ impl PickPlaceOracle {
     /// The cells the base should stand on and their field: in front of the fridge across from
     /// the object (at a shelf), else the ring at the standoff distance from it.
     fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, Vec<Cell>) {
+        if self.field.is_none() {
+            self.planning = planning_grid(s);
+        }
+        let grid = self.planning.as_ref().unwrap_or(&s.grid);
         self.field.get_or_insert_with(|| {
-            let grid = &s.grid;
             let planar = |c: &Cell| {
                 let [x, y] = grid.center(*c);
                 (x - object.x).hypot(y - object.y)
@@ -399,8 +413,14 @@ impl PickPlaceOracle {
             if !at_shelf.is_empty() {
                 return (grid.distances_keeping_clear(&at_shelf, KEEP_CLEAR), at_shelf);
             }
+            // In front of the furniture; at an open drawer, across from it too (beside it, the
+            // arm would reach in over its side wall).
             let preferred: Vec<Cell> = near.iter().copied().filter(in_front_of_work(s)).collect();
-            let candidates = if preferred.is_empty() { near } else { preferred };
+            let across: Vec<Cell> = match self.planning {
+                Some(_) => preferred.iter().copied().filter(|c| across_from_drawer(s, grid.center(*c))).collect(),
+                None => Vec::new(),
+            };
+            let candidates = [across, preferred, near].into_iter().find(|c| !c.is_empty()).unwrap_or_default();
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
             let radii = STANDOFF.start.max(closest)..STANDOFF.end.max(closest + STANDOFF_WIDTH);
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
@@ -417,12 +437,34 @@ impl PickPlaceOracle {
 
     /// Follows the geodesic field toward the ring of cells at the standoff distance.
     fn drive(&mut self, s: &EnvState, base: crate::robot::BasePose, object: Vector3<f64>, action: &mut [f32; ACTION_DIM]) {
-        let field = &self.ring(s, object).0;
-        if let Some((linear, angular)) = follow_field(&s.grid, field, base, REVERSE_BEYOND) {
+        self.ring(s, object);
+        let (Some((field, _)), grid) = (&self.field, self.planning.as_ref().unwrap_or(&s.grid)) else { return };
+        if let Some((linear, angular)) = follow_field(grid, field, base, REVERSE_BEYOND) {
             action[0] = linear as f32;
             action[1] = angular as f32;
         }
     }
+}
+
+/// The grid to plan the base's way on at an open drawer: the environment's, with the drawer in
+/// the way of the torso and shoulder, which stand out [`SHOULDER_REACH`] from the base's middle.
+/// `None` elsewhere (plan on the environment's, which holds open doors).
+fn planning_grid(s: &EnvState) -> Option<crate::scene::NavGrid> {
+    let drawer = s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == crate::scene::ArticulationKind::Drawer)?;
+    let mut footprint = drawer.footprint(s.work_joint()?);
+    // The grid keeps the base's middle its radius off an obstacle.
+    footprint.half = footprint.half.map(|h| (h - (crate::scene::navgrid::ROBOT_RADIUS - SHOULDER_REACH)).max(0.0));
+    Some(s.apartment.grid_with(&[footprint]))
+}
+
+/// Whether the point (x, y) lies across from the open drawer the skill works at, within its
+/// half width of its middle line; true where it works at no drawer.
+fn across_from_drawer(s: &EnvState, [x, y]: [f64; 2]) -> bool {
+    let drawer = s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == crate::scene::ArticulationKind::Drawer);
+    drawer.is_none_or(|d| {
+        let local = d.handle_frame.inverse_transform_point(&nalgebra::Point3::new(x, y, d.handle_frame.translation.z));
+        local.y.abs() <= DRAWER_HALF_WIDTH
+    })
 }
 
 /// `base_action` (the base's part) with, at a fridge shelf, the arm turning the gripper toward
