@@ -50,8 +50,6 @@ const MAX_LEAVE_STEPS: usize = 60;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
 /// of an open drawer's walls.
 const SHOULDER_REACH: f64 = 0.2;
-/// Half the width of a drawer (m, `scene/furniture.rs`).
-const DRAWER_HALF_WIDTH: f64 = 0.37;
 /// At a fridge shelf the gripper points in and this much down (rad): the wrist then stays below
 /// the shelf above, and the arm turns less from its rest pose (the gripper pointing down and
 /// back) than to level, which it begins to do while the base drives to the fridge.
@@ -463,7 +461,7 @@ fn across_from_drawer(s: &EnvState, [x, y]: [f64; 2]) -> bool {
     let drawer = s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == crate::scene::ArticulationKind::Drawer);
     drawer.is_none_or(|d| {
         let local = d.handle_frame.inverse_transform_point(&nalgebra::Point3::new(x, y, d.handle_frame.translation.z));
-        local.y.abs() <= DRAWER_HALF_WIDTH
+        local.y.abs() <= d.footprint(0.0).half[1]
     })
 }
 
