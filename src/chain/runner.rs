@@ -45,8 +45,10 @@ use crate::task::{EnvConfig, GripperMask, TaskError, navigate};
 pub const REST_DISTANCE: f64 = 0.15;
 /// Open and Close must first take the end-effector this far from rest (m).
 pub const AWAY_DISTANCE: f64 = 0.3;
-/// Control steps of the arm's reset to rest after each skill.
+/// Control steps of the arm's reset to rest after each skill, and of those the first so many
+/// move the arm's targets to rest in even steps (the rest let it settle).
 pub const ARM_RESET_STEPS: usize = 50;
+const ARM_RESET_RAMP: usize = 30;
 
 /// The whole task's step limit.
 pub fn task_step_limit(task: Task) -> usize {
@@ -689,15 +691,20 @@ fn ended_by_rule(skill: Skill, seen: Seen) -> bool {
     }
 }
 
-/// Sets the arm's PD targets to the rest pose and lets it settle for [`ARM_RESET_STEPS`] steps
-/// (or what is left of the task's budget); returns the steps taken and whether the physics
-/// diverged (which ends the reset).
+/// Moves the arm's PD targets to the rest pose over [`ARM_RESET_RAMP`] steps and lets it settle,
+/// [`ARM_RESET_STEPS`] in all (or what is left of the task's budget); returns the steps taken
+/// and whether the physics diverged (which ends the reset). The stiff arm sent to rest in one
+/// step swings through whatever a skill left it reaching into, and the contact forces of that
+/// swing made the physics diverge (10 of 25 cross-layout TidyHouse episodes of M3's trained
+/// skills, 2026-12-15).
 fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<(usize, bool), ChainError> {
-    let data = &mut state.scene.data;
-    let deltas: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| rest - now).collect();
-    state.robot.add_to_arm_targets(data, &deltas);
+    let data = &state.scene.data;
+    let step: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| (rest - now) / ARM_RESET_RAMP as f64).collect();
     let still = Action::still();
     for taken in 0..ARM_RESET_STEPS.min(budget) {
+        if taken < ARM_RESET_RAMP {
+            state.robot.add_to_arm_targets(&mut state.scene.data, &step);
+        }
         match state.control_step(&still, GripperMask::NoRelease) {
             Ok(_) => {}
             Err(TaskError::Diverged(_)) => return Ok((taken + 1, true)),
