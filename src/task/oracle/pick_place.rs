@@ -22,7 +22,7 @@ use super::{KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base,
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Cell, DistanceField, FRIDGE_FRONT};
+use crate::scene::{Articulation, ArticulationKind, Cell, DistanceField, FRIDGE_FRONT, NavGrid};
 
 /// Where the base should stand, from the object (m, in the plane): this close, or where the
 /// grid lets it come closest and up to a quarter metre beyond.
@@ -86,8 +86,7 @@ struct Shelf {
 
 impl Shelf {
     fn of(s: &EnvState) -> Option<Shelf> {
-        let container = s.apartment.container_of(&s.work_receptacle)?;
-        (container.shape.kind == crate::scene::ArticulationKind::Door).then_some(Shelf { frame: container.furniture_frame })
+        work_container(s, ArticulationKind::Door).map(|door| Shelf { frame: door.furniture_frame })
     }
 
     /// The fridge's outward direction (level, world frame).
@@ -164,7 +163,7 @@ pub struct PickPlaceOracle {
     carry_steps: usize,
     /// The grid the base plans on where it differs from the environment's: with the open
     /// drawer the skill works at standing in the way. Made with the field.
-    planning: Option<crate::scene::NavGrid>,
+    planning: Option<NavGrid>,
     /// The base's speed scale (0 for the stationary variant: the base must stay).
     base_scale: f64,
 }
@@ -342,10 +341,7 @@ impl PickPlaceOracle {
     /// the object: [`DRAWER_OUT`] out of the counter (the grasp reaches 0.15 m). Zero elsewhere
     /// (beside an object in the open, the hand could come closer to another one than to it).
     fn out_of_drawer(&self, s: &EnvState) -> Vector3<f64> {
-        let Some(drawer) = s.apartment.container_of(&s.work_receptacle) else { return Vector3::zeros() };
-        if self.task != OracleTask::Pick || drawer.shape.kind != crate::scene::ArticulationKind::Drawer {
-            return Vector3::zeros();
-        }
+        let Some(drawer) = work_container(s, ArticulationKind::Drawer).filter(|_| self.task == OracleTask::Pick) else { return Vector3::zeros() };
         let out = drawer.handle_frame.rotation * Vector3::x();
         let beyond_top = (s.target_position() - drawer.handle_frame.translation.vector).dot(&out) - TOP_EDGE;
         if beyond_top < NEAR_TOP { out * DRAWER_OUT } else { Vector3::zeros() }
@@ -414,9 +410,9 @@ impl PickPlaceOracle {
             // In front of the furniture; at an open drawer, across from it too (beside it, the
             // arm would reach in over its side wall).
             let preferred: Vec<Cell> = near.iter().copied().filter(in_front_of_work(s)).collect();
-            let across: Vec<Cell> = match self.planning {
-                Some(_) => preferred.iter().copied().filter(|c| across_from_drawer(s, grid.center(*c))).collect(),
-                None => Vec::new(),
+            let across: Vec<Cell> = match (&self.planning, work_container(s, ArticulationKind::Drawer)) {
+                (Some(_), Some(drawer)) => preferred.iter().copied().filter(|c| across_from(drawer, grid.center(*c))).collect(),
+                _ => Vec::new(),
             };
             let candidates = [across, preferred, near].into_iter().find(|c| !c.is_empty()).unwrap_or_default();
             let closest = candidates.iter().map(planar).fold(f64::INFINITY, f64::min);
@@ -447,22 +443,23 @@ impl PickPlaceOracle {
 /// The grid to plan the base's way on at an open drawer: the environment's, with the drawer in
 /// the way of the torso and shoulder, which stand out [`SHOULDER_REACH`] from the base's middle.
 /// `None` elsewhere (plan on the environment's, which holds open doors).
-fn planning_grid(s: &EnvState) -> Option<crate::scene::NavGrid> {
-    let drawer = s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == crate::scene::ArticulationKind::Drawer)?;
+fn planning_grid(s: &EnvState) -> Option<NavGrid> {
+    let drawer = work_container(s, ArticulationKind::Drawer)?;
     let mut footprint = drawer.footprint(s.work_joint()?);
     // The grid keeps the base's middle its radius off an obstacle.
     footprint.half = footprint.half.map(|h| (h - (crate::scene::navgrid::ROBOT_RADIUS - SHOULDER_REACH)).max(0.0));
     Some(s.apartment.grid_with(&[footprint]))
 }
 
-/// Whether the point (x, y) lies across from the open drawer the skill works at, within its
-/// half width of its middle line; true where it works at no drawer.
-fn across_from_drawer(s: &EnvState, [x, y]: [f64; 2]) -> bool {
-    let drawer = s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == crate::scene::ArticulationKind::Drawer);
-    drawer.is_none_or(|d| {
-        let local = d.handle_frame.inverse_transform_point(&nalgebra::Point3::new(x, y, d.handle_frame.translation.z));
-        local.y.abs() <= d.footprint(0.0).half[1]
-    })
+/// The container (of kind `kind`) of the receptacle the skill works at.
+fn work_container(s: &EnvState, kind: ArticulationKind) -> Option<&Articulation> {
+    s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == kind)
+}
+
+/// Whether the point (x, y) lies across from `drawer`, within its half width of its middle line.
+fn across_from(drawer: &Articulation, [x, y]: [f64; 2]) -> bool {
+    let local = drawer.handle_frame.inverse_transform_point(&nalgebra::Point3::new(x, y, drawer.handle_frame.translation.z));
+    local.y.abs() <= drawer.footprint(0.0).half[1]
 }
 
 /// `base_action` (the base's part) with, at a fridge shelf, the arm turning the gripper toward
