@@ -62,6 +62,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
                 println!("      door frame: base ({:.2},{:.2}) hand ({:.2},{:.2},{:.2})", b.x, b.y, e.x, e.y, e.z);
             }
             println!("      target {:.3?}", s.target_position().as_slice());
+            println!("      arm {:.2?} ee in base {:.2?}", s.robot.arm_positions(s.data()), s.robot.end_effector_in_base(s.data()).map(|e| [e.x, e.y, e.z]).unwrap_or_default());
         }
         for c in s.data().contacts().filter(|c| c.force.norm() > 50.0) {
             let name = |b| s.scene.model.name(ObjKind::Body, b).unwrap_or("?").to_string();
