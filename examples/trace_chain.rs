@@ -1,10 +1,10 @@
 //! Traces one chained episode step by step, for working on where a method's chains break:
 //!
 //! ```sh
-//! cargo run --release --example trace_chain -- tidy-house 17 0 [configs/methods/oracle.toml]
+//! cargo run --release --example trace_chain -- tidy-house 17 0 [configs/methods/oracle.toml [cross-layout]]
 //! ```
 //!
-//! (task, episode id of the cross-configuration split, evaluation seed, method.) A line at each
+//! (task, episode id, evaluation seed, method, split: cross-configuration unless named.) A line at each
 //! plan step's new goal: the target, its goal and receptacle, whether navigation has a goal
 //! field and how far the nearest navigable cell lies from the goal. Then a line per control
 //! step: the base pose, the end-effector, the target object, what is held, the worked drawer's
@@ -25,12 +25,15 @@ use m3::mujoco::ObjKind;
 fn run() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().collect();
     let (Some(task), Some(id), Some(seed)) = (args.get(1), args.get(2), args.get(3)) else {
-        return Err("usage: trace_chain TASK EPISODE_ID SEED [METHOD]".into());
+        return Err("usage: trace_chain TASK EPISODE_ID SEED [METHOD [SPLIT]]".into());
     };
     let task = Task::from_str(task, true)?;
     let id: usize = id.parse()?;
-    let method = Method::from_file(Path::new(args.get(4).map_or("configs/methods/oracle.toml", String::as_str)))?;
-    let episodes = read_episodes(&split_path(Path::new("episodes"), task, Split::CrossConfiguration))?;
+    // Training seed 0's skills (those the task's plan runs).
+    let method_path = Path::new(args.get(4).map_or("configs/methods/oracle.toml", String::as_str));
+    let method = Method::for_task(method_path, task, Some(&[0]))?.into_iter().next().ok_or("no method")?;
+    let split = args.get(5).map_or(Ok(Split::CrossConfiguration), |s| Split::from_str(s, true))?;
+    let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
     let episode = episodes.iter().find(|e| e.episode_id == id).ok_or_else(|| format!("the split has no episode {id}"))?;
     let mut last_goal = None;
     let result = run_episode_watched(episode, &method, seed.parse()?, &mut |s| {
@@ -68,7 +71,10 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Ok(())
     })?;
     for o in &result.outcomes {
-        println!("{}: {} after {} steps", o.step, o.ending, o.steps);
+        match &o.divergence {
+            Some(what) => println!("{}: {} after {} steps: {what}", o.step, o.ending, o.steps),
+            None => println!("{}: {} after {} steps", o.step, o.ending, o.steps),
+        }
     }
     println!("stages completed: {}/{}", result.stages_completed, result.stages);
     Ok(())

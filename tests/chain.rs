@@ -38,13 +38,20 @@ fn physics_that_diverge_while_the_arm_resets_end_the_episode_there() {
     // Two steps into the arm's reset after the first skill, the velocities go bad: MuJoCo
     // throws the state away (back to the model's first state) at the next step.
     let poison = seen[first + 1];
+    let mut poisoned_body = None;
     let result = run_episode_watched(&episode, &method, 0, &mut |s| {
         if s.steps == poison {
             s.scene.data.qvel_mut()[0] = f64::NAN;
+            let model = &s.scene.model;
+            poisoned_body = model.dof_body(0).ok().and_then(|b| model.name(m3::mujoco::ObjKind::Body, b)).map(str::to_string);
         }
         Ok(())
     })
     .unwrap();
+    // The outcome says what diverged: MuJoCo's warning, naming the body the dof moves.
+    let divergence = result.outcomes.last().and_then(|o| o.divergence.clone()).unwrap_or_default();
+    let body = poisoned_body.expect("dof 0 belongs to a named body");
+    assert_eq!(divergence, format!("bad qvel (state reset) at dof 0 ({body})"));
     let labels: Vec<(String, String)> = result.outcomes.iter().map(|o| (o.step.clone(), o.ending.to_string())).collect();
     let first_step = clean.outcomes[0].step.clone();
     let expected = vec![(first_step.clone(), "done".to_string()), (format!("arm reset after {first_step}"), "diverged".to_string())];

@@ -70,6 +70,9 @@ fn bad_inputs_give_clear_errors_and_the_process_goes_on() {
         Data::new(&model).unwrap().body_pose(10_000),
         Err(MujocoError::BadId { .. })
     ));
+    assert!(matches!(model.dof_body(model.nv()), Err(MujocoError::BadId { kind: "dof", .. })));
+    let moved = model.dof_body(0).unwrap();
+    assert!(moved > 0, "a dof moves a body, not the world");
 
     // The process goes on: a good model still loads and steps.
     let mut data = Data::new(&model).unwrap();

@@ -421,6 +421,9 @@ pub struct StepOutcome {
     pub step: String,
     pub ending: Ending,
     pub steps: usize,
+    /// What diverged (MuJoCo's warning, naming the body), where the physics did.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub divergence: Option<String>,
 }
 
 /// One episode's evaluation.
@@ -491,10 +494,10 @@ impl EpisodeRun {
     /// diverged simulation back to the model's first state, which no skill should go on in).
     fn run(&mut self, label: String, driver: Driver, config: &EnvConfig, rule: Rule, release: bool, watch: &mut Watcher) -> Result<bool, ChainError> {
         let budget = self.budget();
-        let (ending, taken) = run_skill(&mut self.state, driver, self.renderer.as_mut(), config, rule, &mut self.progress, budget, watch)?;
+        let (ending, taken, divergence) = run_skill(&mut self.state, driver, self.renderer.as_mut(), config, rule, &mut self.progress, budget, watch)?;
         self.steps += taken;
         let reset_label = format!("arm reset after {label}");
-        self.outcomes.push(StepOutcome { step: label, ending, steps: taken });
+        self.outcomes.push(StepOutcome { step: label, ending, steps: taken, divergence });
         if ending == Ending::Diverged {
             return Ok(false);
         }
@@ -502,10 +505,11 @@ impl EpisodeRun {
             self.state.grasp.release(&mut self.state.scene.data);
         }
         let budget = self.budget();
-        let (taken, diverged) = reset_arm(&mut self.state, &mut self.progress, budget, watch)?;
+        let (taken, divergence) = reset_arm(&mut self.state, &mut self.progress, budget, watch)?;
         self.steps += taken;
+        let diverged = divergence.is_some();
         if diverged {
-            self.outcomes.push(StepOutcome { step: reset_label, ending: Ending::Diverged, steps: taken });
+            self.outcomes.push(StepOutcome { step: reset_label, ending: Ending::Diverged, steps: taken, divergence });
         }
         Ok(!diverged)
     }
@@ -514,7 +518,7 @@ impl EpisodeRun {
     fn out_of_time(&mut self, label: String) -> bool {
         let out = self.steps >= self.limit;
         if out {
-            self.outcomes.push(StepOutcome { step: label, ending: Ending::TaskLimit, steps: 0 });
+            self.outcomes.push(StepOutcome { step: label, ending: Ending::TaskLimit, steps: 0, divergence: None });
         }
         out
     }
@@ -607,7 +611,7 @@ fn refresh_grid(state: &mut EnvState, config: &EnvConfig) {
 }
 
 /// One skill, driven by `driver`, until its termination rule, its maximum steps or the task's
-/// remaining `budget`; returns how it ended and the steps it took.
+/// remaining `budget`; returns how it ended, the steps it took and what diverged (if it did).
 #[allow(clippy::too_many_arguments)]
 fn run_skill(
     state: &mut EnvState,
@@ -618,7 +622,7 @@ fn run_skill(
     progress: &mut Progress,
     budget: usize,
     watch: &mut Watcher,
-) -> Result<(Ending, usize), ChainError> {
+) -> Result<(Ending, usize, Option<String>), ChainError> {
     let mask = config.subtask.gripper_mask();
     let mut been_away = false;
     for taken in 1..=config.max_steps.min(budget) {
@@ -626,7 +630,7 @@ fn run_skill(
         let action = config.parse_action(&raw)?;
         match state.control_step(&action, mask) {
             Ok(_) => {}
-            Err(TaskError::Diverged(_)) => return Ok((Ending::Diverged, taken)),
+            Err(TaskError::Diverged(what)) => return Ok((Ending::Diverged, taken, Some(what))),
             Err(e) => return Err(e.into()),
         }
         if let (Rule::Monolithic(delivery), Some(_)) = (rule, state.grasp.held()) {
@@ -643,10 +647,10 @@ fn run_skill(
             delivering: state.delivering,
         };
         if rule.ended(seen) {
-            return Ok((Ending::Done, taken));
+            return Ok((Ending::Done, taken, None));
         }
     }
-    Ok((if budget < config.max_steps { Ending::TaskLimit } else { Ending::TimeLimit }, config.max_steps.min(budget)))
+    Ok((if budget < config.max_steps { Ending::TaskLimit } else { Ending::TimeLimit }, config.max_steps.min(budget), None))
 }
 
 /// What ends a skill's run: a plan step's termination rule, or the monolithic baseline's
@@ -693,11 +697,11 @@ fn ended_by_rule(skill: Skill, seen: Seen) -> bool {
 
 /// Moves the arm's PD targets to the rest pose over [`ARM_RESET_RAMP`] steps and lets it settle,
 /// [`ARM_RESET_STEPS`] in all (or what is left of the task's budget); returns the steps taken
-/// and whether the physics diverged (which ends the reset). The stiff arm sent to rest in one
+/// and what diverged, if the physics did (which ends the reset). The stiff arm sent to rest in one
 /// step swings through whatever a skill left it reaching into, and the contact forces of that
 /// swing made the physics diverge (10 of 25 cross-layout TidyHouse episodes of M3's trained
 /// skills, 2026-12-15).
-fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<(usize, bool), ChainError> {
+fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<(usize, Option<String>), ChainError> {
     let data = &state.scene.data;
     let step: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| (rest - now) / ARM_RESET_RAMP as f64).collect();
     let still = Action::still();
@@ -707,13 +711,13 @@ fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch
         }
         match state.control_step(&still, GripperMask::NoRelease) {
             Ok(_) => {}
-            Err(TaskError::Diverged(_)) => return Ok((taken + 1, true)),
+            Err(TaskError::Diverged(what)) => return Ok((taken + 1, Some(what))),
             Err(e) => return Err(e.into()),
         }
         progress.update(state);
         watch(state)?;
     }
-    Ok((ARM_RESET_STEPS.min(budget), false))
+    Ok((ARM_RESET_STEPS.min(budget), None))
 }
 
 #[cfg(test)]

@@ -99,6 +99,11 @@ impl WarningKind {
         )
     }
 
+    /// Whether the warning's info value is a degree of freedom.
+    fn info_is_dof(self) -> bool {
+        matches!(self, WarningKind::Inertia | WarningKind::BadQpos | WarningKind::BadQvel | WarningKind::BadQacc)
+    }
+
     fn describe(self) -> &'static str {
         match self {
             WarningKind::Inertia => "singular inertia matrix at dof",
@@ -148,6 +153,26 @@ impl Warnings {
 
     pub fn contains(&self, kind: WarningKind) -> bool {
         self.0.iter().any(|w| w.kind == kind)
+    }
+
+    /// The warnings as [`fmt::Display`] writes them, each dof followed by the name of the body
+    /// it moves: what diverged.
+    pub fn naming_bodies(&self, model: &super::Model) -> String {
+        let named: Vec<String> = self
+            .0
+            .iter()
+            .map(|w| {
+                let body = (w.kind.info_is_dof() && w.info >= 0)
+                    .then(|| model.dof_body(w.info as usize).ok())
+                    .flatten()
+                    .and_then(|b| model.name(super::ObjKind::Body, b));
+                match body {
+                    Some(name) => format!("{w} ({name})"),
+                    None => w.to_string(),
+                }
+            })
+            .collect();
+        named.join("; ")
     }
 
     /// True where MuJoCo reset the state during the call: the episode should end.

@@ -292,6 +292,15 @@ impl Model {
         Ok(unsafe { *self.raw().jnt_dofadr.add(id) } as usize)
     }
 
+    /// The body that degree of freedom `dof` moves (a warning names a dof).
+    pub fn dof_body(&self, dof: usize) -> Result<usize, MujocoError> {
+        if dof >= self.nv() {
+            return Err(MujocoError::BadId { model: self.source_name.clone(), kind: "dof", id: dof, count: self.nv() });
+        }
+        // SAFETY: dof_bodyid has nv entries and dof < nv.
+        Ok(unsafe { *self.raw().dof_bodyid.add(dof) } as usize)
+    }
+
     /// Whether joint `id` is a hinge (else a slide, ball or free joint).
     pub fn joint_is_hinge(&self, id: usize) -> Result<bool, MujocoError> {
         self.check_id(ObjKind::Joint, id)?;

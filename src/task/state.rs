@@ -338,7 +338,7 @@ impl EnvState {
             self.grasp.follow(data, &ee);
             let warnings = data.step()?;
             if warnings.reset_the_state() {
-                return Err(TaskError::Diverged(warnings.to_string()));
+                return Err(TaskError::Diverged(warnings.naming_bodies(&self.scene.model)));
             }
             force = force.max(self.collision_force());
         }
