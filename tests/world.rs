@@ -197,6 +197,25 @@ fn the_rest_pose_puts_the_end_effector_in_front_of_the_robot() {
 }
 
 #[test]
+fn the_arm_speed_limit_slows_only_arm_joints_past_it() {
+    let robot = fetch();
+    let apartment = Apartment::new(0, 0).unwrap();
+    let (model, mut data, handle) = compiled(&apartment, &robot);
+    // Every dof racing, the arm's as after a jam: the arm's come back to the limit (with their
+    // signs), the rest keep theirs.
+    for (i, v) in data.qvel_mut().iter_mut().enumerate() {
+        *v = if i % 2 == 0 { 40.0 } else { -40.0 };
+    }
+    let before = data.qvel().to_vec();
+    handle.limit_arm_speed(&mut data);
+    let arm: Vec<usize> = robot.description.spec.arm.joints.iter().map(|j| model.joint_dof_address(model.joint_id(j).unwrap()).unwrap()).collect();
+    for (i, (&now, &was)) in data.qvel().iter().zip(&before).enumerate() {
+        let expected = if arm.contains(&i) { was.signum() * m3::robot::MAX_ARM_SPEED } else { was };
+        assert_eq!(now, expected, "dof {i}");
+    }
+}
+
+#[test]
 fn drawers_and_the_fridge_door_travel_their_full_range_and_stop_at_their_limits() {
     let robot = fetch();
     let apartment = Apartment::new(1, 3).unwrap();
@@ -451,4 +470,44 @@ fn inverse_kinematics_holds_a_joint_at_its_limit_and_moves_the_others() {
     });
     data.forward().unwrap();
     assert_ne!(arm.inverse_kinematics_step(&data, up, 0.05).unwrap()[1], 0.0);
+}
+
+#[test]
+fn objects_squeezed_out_spinning_land_without_the_physics_diverging() {
+    use m3::mujoco::mjcf::Element;
+    use m3::scene::objects::CATALOG;
+    use m3::task::grasp::{Graspable, MAX_OBJECT_SPIN};
+    // Each object let fall 2 cm onto the floor spinning as one squeezed out of the gripper did in
+    // a traced episode (about 240 rad/s), two seconds at 120 Hz.
+    let lands = |kind: &m3::scene::objects::ObjectKind, limited: bool| -> Result<f64, String> {
+        let mjcf = Element::new("mujoco")
+            .child(Element::new("option").attr("timestep", m3::PHYSICS_TIMESTEP).attr("cone", "elliptic"))
+            .child(
+                Element::new("worldbody")
+                    .child(Element::new("geom").attr("type", "plane").attr("size", "5 5 0.1"))
+                    .child(kind.body("spinner", [0.0, 0.0, 0.07], [1.0, 0.0, 0.0, 0.0])),
+            );
+        let model = Arc::new(Model::from_xml_string(&mjcf.to_xml()).unwrap());
+        let spinner = Graspable::bind(&model, "spinner").unwrap();
+        let mut data = Data::new(&model).unwrap();
+        data.qvel_mut()[3..6].copy_from_slice(&[120.0, 105.0, 178.0]);
+        let mut fastest = 0.0f64;
+        for step in 0..240 {
+            let warnings = data.step().unwrap();
+            if warnings.reset_the_state() {
+                return Err(format!("{} diverged at step {step}: {warnings}", kind.id));
+            }
+            if limited {
+                spinner.limit_spin(&mut data);
+            }
+            fastest = fastest.max(data.qvel()[3..6].iter().map(|w| w * w).sum::<f64>().sqrt());
+        }
+        Ok(fastest)
+    };
+    let diverged_unlimited = CATALOG.iter().filter(|kind| lands(kind, false).is_err()).count();
+    assert!(diverged_unlimited >= 5, "without the limit most of them diverge: {diverged_unlimited} of 10");
+    for kind in &CATALOG {
+        let fastest = lands(kind, true).unwrap();
+        assert!(fastest <= MAX_OBJECT_SPIN * 1.0001, "{} spun at {fastest:.0} rad/s", kind.id);
+    }
 }

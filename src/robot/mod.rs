@@ -130,6 +130,14 @@ impl RobotModel {
     }
 }
 
+/// The fastest an arm joint may turn (rad/s): four to eight times the Fetch's own limits
+/// (1.26–2.27 rad/s), which its PD loops never come near when they track their targets (under 3
+/// rad/s over whole oracle episodes). A policy that drives the arm into a wall keeps adding to
+/// its PD targets, and the stiff loops' contact forces then sped a joint up to thousands of
+/// rad/s in a few steps until the physics diverged (5 of 25 cross-layout TidyHouse episodes of
+/// M3's trained skills, 2026-12-15; none with this limit).
+pub const MAX_ARM_SPEED: f64 = 10.0;
+
 /// A robot bound to a compiled model: the ids and addresses that reading and driving it need.
 #[derive(Debug, Clone)]
 pub struct Robot {
@@ -237,6 +245,14 @@ impl Robot {
                 Some((lo, hi)) => target.clamp(*lo, *hi),
                 None => target,
             };
+        }
+    }
+
+    /// Slows any arm joint turning faster than [`MAX_ARM_SPEED`] to it.
+    pub fn limit_arm_speed(&self, data: &mut Data) {
+        for &dof in &self.arm_dofs {
+            let speed = &mut data.qvel_mut()[dof];
+            *speed = speed.clamp(-MAX_ARM_SPEED, MAX_ARM_SPEED);
         }
     }
 

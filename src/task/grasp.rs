@@ -21,6 +21,14 @@ use crate::mujoco::{Data, Model, MujocoError};
 /// Objects farther than this from the end-effector cannot be grasped (m).
 pub const GRASP_RANGE: f64 = 0.15;
 
+/// The fastest an object may spin (rad/s), as game engines cap it (Unity's rigid bodies: 50
+/// rad/s; PhysX's default is lower still). An object squeezed out between the gripper's fingers
+/// or between a finger and the counter leaves spinning at 200–250 rad/s (traced in TidyHouse
+/// episodes of the oracle's and M3's chains), and at 120 Hz a box or can spinning that fast
+/// that meets the floor or a wall spins ever faster until the physics diverges. A can rolling
+/// at 1 m/s turns at 30 rad/s.
+pub const MAX_OBJECT_SPIN: f64 = 50.0;
+
 /// A free-jointed body that can be grasped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Graspable {
@@ -34,6 +42,15 @@ impl Graspable {
     pub fn bind(model: &Model, name: &str) -> Result<Graspable, MujocoError> {
         let joint = model.joint_id(name)?;
         Ok(Graspable { body: model.body_id(name)?, qpos: model.joint_qpos_address(joint)?, dof: model.joint_dof_address(joint)? })
+    }
+
+    /// Slows the object's spin to [`MAX_OBJECT_SPIN`] where it is faster.
+    pub fn limit_spin(&self, data: &mut Data) {
+        let angular = &mut data.qvel_mut()[self.dof + 3..self.dof + 6];
+        let spin = angular.iter().map(|w| w * w).sum::<f64>().sqrt();
+        if spin > MAX_OBJECT_SPIN {
+            angular.iter_mut().for_each(|w| *w *= MAX_OBJECT_SPIN / spin);
+        }
     }
 
     /// Teleports the object to `pose`, at rest.

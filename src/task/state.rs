@@ -305,7 +305,9 @@ impl EnvState {
 
     /// One control step: move the base, add the arm deltas to the PD targets, grasp or
     /// release as the gripper command and `mask` allow, then simulate four physics steps with
-    /// the held object following the gripper. The collision force is the largest of the four.
+    /// the held object following the gripper, no object spinning faster than
+    /// [`super::grasp::MAX_OBJECT_SPIN`] and no arm joint turning faster than
+    /// [`crate::robot::MAX_ARM_SPEED`]. The collision force is the largest of the four.
     pub fn control_step(&mut self, action: &Action, mask: GripperMask) -> Result<StepEvents, TaskError> {
         let mut events = StepEvents::default();
         let data = &mut self.scene.data;
@@ -340,6 +342,10 @@ impl EnvState {
             if warnings.reset_the_state() {
                 return Err(TaskError::Diverged(warnings.naming_bodies(&self.scene.model)));
             }
+            for object in &self.grasp.objects {
+                object.limit_spin(data);
+            }
+            self.robot.limit_arm_speed(data);
             force = force.max(self.collision_force());
         }
         // Leave the held object where the gripper is now, so observations see it there.
