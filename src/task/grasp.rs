@@ -21,12 +21,12 @@ use crate::mujoco::{Data, Model, MujocoError};
 /// Objects farther than this from the end-effector cannot be grasped (m).
 pub const GRASP_RANGE: f64 = 0.15;
 
-/// The fastest an object may spin (rad/s), as game engines cap it (Unity's rigid bodies: 50
-/// rad/s; PhysX's default is lower still). An object squeezed out between the gripper's fingers
-/// or between a finger and the counter leaves spinning at 200–250 rad/s (traced in TidyHouse
-/// episodes of the oracle's and M3's chains), and at 120 Hz a box or can spinning that fast
-/// that meets the floor or a wall spins ever faster until the physics diverges. A can rolling
-/// at 1 m/s turns at 30 rad/s.
+/// The fastest an object may spin (rad/s), as game engines cap their rigid bodies' spin (Unity's
+/// default: 50 rad/s). An object squeezed out between the gripper's fingers, or between the
+/// gripper and the counter, leaves spinning at 200–250 rad/s (traced in TidyHouse episodes of
+/// the oracle's and M3's chains), and at 120 Hz a box or can spinning that fast that meets the
+/// floor or a wall spins faster each step until the physics diverges. A can rolling at 1 m/s
+/// turns at 30 rad/s.
 pub const MAX_OBJECT_SPIN: f64 = 50.0;
 
 /// A free-jointed body that can be grasped.
