@@ -132,7 +132,9 @@ impl RobotModel {
 
 /// The fastest an arm joint may turn (rad/s): four to eight times the Fetch's own limits
 /// (1.26–2.27 rad/s), which its PD loops never come near when they track their targets (under 3
-/// rad/s over whole oracle episodes). A policy that drives the arm into a wall keeps adding to
+/// rad/s over 20 runs each of the Pick and Place oracles); only a knock is faster (under 10 in
+/// Close fridge's, up to 60 in the monolithic PrepareGroceries oracle's, the one place the
+/// limit was seen to act on an oracle). A policy that drives the arm into a wall keeps adding to
 /// its PD targets, and the stiff loops' contact forces then sped a joint up to thousands of
 /// rad/s in a few steps until the physics diverged (5 of 25 cross-layout TidyHouse episodes of
 /// M3's trained skills, 2026-12-15; none with this limit).
