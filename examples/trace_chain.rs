@@ -71,10 +71,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         Ok(())
     })?;
     for o in &result.outcomes {
-        match &o.divergence {
-            Some(what) => println!("{}: {} after {} steps: {what}", o.step, o.ending, o.steps),
-            None => println!("{}: {} after {} steps", o.step, o.ending, o.steps),
-        }
+        let what = o.divergence.as_deref().map(|w| format!(": {w}")).unwrap_or_default();
+        println!("{}: {} after {} steps{what}", o.step, o.ending, o.steps);
     }
     println!("stages completed: {}/{}", result.stages_completed, result.stages);
     Ok(())
