@@ -145,6 +145,7 @@ pub const MAX_ARM_SPEED: f64 = 10.0;
 pub struct Robot {
     pub base_body: usize,
     pub end_effector_site: usize,
+    arm_joints: Vec<usize>,
     arm_qpos: Vec<usize>,
     arm_dofs: Vec<usize>,
     arm_actuators: Vec<usize>,
@@ -190,6 +191,7 @@ impl Robot {
         Ok(Robot {
             base_body: model.body_id(&spec.root_link)?,
             end_effector_site: model.site_id(END_EFFECTOR_SITE)?,
+            arm_joints: arm_joints.clone(),
             arm_qpos: addresses(&arm_joints, Model::joint_qpos_address)?,
             arm_dofs: addresses(&arm_joints, Model::joint_dof_address)?,
             arm_actuators: actuators(&spec.arm.joints)?,
@@ -227,6 +229,16 @@ impl Robot {
 
     pub fn rest_pose(&self) -> &[f64] {
         &self.rest_pose
+    }
+
+    /// Each arm joint's (lower, upper) limit; `None` for a continuous joint.
+    pub fn arm_limits(&self) -> &[Option<(f64, f64)>] {
+        &self.arm_limits
+    }
+
+    /// Each arm joint's anchor (world, as of the last forward or step).
+    pub fn arm_joint_anchors(&self, data: &Data) -> Result<Vec<Vector3<f64>>, MujocoError> {
+        self.arm_joints.iter().map(|&j| data.joint_anchor_axis(j).map(|(anchor, _)| anchor)).collect()
     }
 
     pub fn arm_positions(&self, data: &Data) -> Vec<f64> {

@@ -8,6 +8,7 @@ mod articulated;
 mod monolithic;
 mod navigate;
 mod pick_place;
+mod reach_in;
 
 pub use articulated::ArticulatedOracle;
 pub use monolithic::MonolithicOracle;
@@ -116,10 +117,15 @@ fn carried_by_base(s: &EnvState, base_scale: f64, base_command: [f32; 2]) -> Vec
 
 /// An arm action toward the rest pose, joint by joint.
 fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
+    toward_pose(s, s.robot.rest_pose())
+}
+
+/// An arm action toward `pose` (rad, one per arm joint), each joint as fast as a step allows.
+fn toward_pose(s: &EnvState, pose: &[f64]) -> [f32; ACTION_DIM] {
     let mut action = [0.0f32; ACTION_DIM];
     let q = s.robot.arm_positions(s.data());
-    for (j, (&now, &rest)) in q.iter().zip(s.robot.rest_pose()).enumerate() {
-        action[2 + j] = ((rest - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
+    for (j, (&now, &goal)) in q.iter().zip(pose).enumerate() {
+        action[2 + j] = ((goal - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
     }
     action
 }

@@ -18,7 +18,8 @@
 
 use nalgebra::Vector3;
 
-use super::{KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_rest_pose};
+use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
+use super::{turn_toward, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -47,6 +48,14 @@ const SHELF_ABOVE: f64 = 0.03;
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
+/// A fridge shelf's receptacle stops this far (m) short of the side walls (`scene/furniture.rs`).
+const WALL_GAP: f64 = 0.03;
+/// The planar arm reaches in only along a line within this (rad) of square to the fridge's front.
+const MAX_OBLIQUE: f64 = 0.5;
+/// The planar arm counts as posed within this (rad) of its posture at every joint.
+const POSED: f64 = 0.03;
+/// How far (m) short of its planned stance the base may stop driving in.
+const AT_STANCE: f64 = 0.005;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
 /// of an open drawer's walls.
 const SHOULDER_REACH: f64 = 0.2;
@@ -115,6 +124,22 @@ impl Shelf {
         (self.frame * nalgebra::Point3::new(FRIDGE_FRONT + SHELF_ENTRY, local.y, local.z)).coords
     }
 
+    /// The space around the work receptacle's shelf that the planar arm must keep within: from
+    /// the shelf up to whatever is above `aim` (the ray ignores the target itself), the side
+    /// walls [`WALL_GAP`] beyond the receptacle's sides.
+    fn space(&self, s: &EnvState, aim: Vector3<f64>) -> Option<ShelfSpace> {
+        let receptacle = s.apartment.receptacle(&s.work_receptacle)?;
+        let target = s.grasp.objects.get(s.target)?.body;
+        let above = s.data().ray(&aim, &Vector3::z(), target).unwrap_or(f64::INFINITY);
+        Some(ShelfSpace {
+            frame: self.frame,
+            front: FRIDGE_FRONT,
+            half_width: receptacle.shape.half_extents.y + WALL_GAP,
+            floor: receptacle.surface_center().z,
+            ceiling: aim.z + above,
+        })
+    }
+
     /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, within `sideways` (m) of
     /// straight across from `target`.
     fn is_stance(&self, x: f64, y: f64, target: Vector3<f64>, sideways: f64) -> bool {
@@ -156,6 +181,9 @@ pub struct PickPlaceOracle {
     lift: Option<Vector3<f64>>,
     lifted: bool,
     lift_steps: usize,
+    /// At a fridge shelf (mobile): the planar arm's reach in, planned once the base has come and
+    /// turned to the object (`None` inside when no clear reach was found).
+    reach_in: Option<Option<ReachPlan>>,
     /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
     leave_steps: usize,
     left_shelf: bool,
@@ -181,6 +209,7 @@ impl PickPlaceOracle {
             lift: None,
             lifted: false,
             lift_steps: 0,
+            reach_in: None,
             leave_steps: 0,
             left_shelf: false,
             back_steps: 0,
@@ -265,10 +294,20 @@ impl PickPlaceOracle {
             self.left_shelf = true;
             return None;
         }
+        let planar = self.reach_in.clone().flatten();
         if !self.lifted && (raised - ee).norm() > 0.01 && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
-            return Some(reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]));
+            return Some(match &planar {
+                Some(plan) => toward_pose(s, &plan.lifted),
+                None => reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]),
+            });
         }
         self.lifted = true;
+        if planar.is_some() {
+            // The posed arm comes out the way the base took it in.
+            let mut back = [0.0f32; ACTION_DIM];
+            back[0] = -0.5;
+            return Some(back);
+        }
         let base = [if self.mobile() { -SHELF_DRIVE } else { 0.0 }, 0.0];
         let from = carried_by_base(s, self.base_scale, base);
         let mut action = reach_pointing(s, shelf.entry(raised) - from, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]);
@@ -294,6 +333,15 @@ impl PickPlaceOracle {
             self.stalls = 0;
         }
         self.stranded |= self.stalls >= 2 * MAX_STALLS;
+        // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
+        if let Some(shelf) = Shelf::of(s).filter(|_| self.mobile()) {
+            if self.reach_in.is_none() {
+                self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
+            }
+            if let Some(Some(plan)) = self.reach_in.clone() {
+                return self.reach_planar(s, &plan, base, self.shelf_aim(object));
+            }
+        }
         // Once the hand is on its way in, the base stays (or carries it in).
         if self.mobile() && !self.stranded && !self.hovered && !self.in_ring(s, base, object) {
             // Straight to the ring cell reached soonest (turns included), else along the
@@ -311,12 +359,12 @@ impl PickPlaceOracle {
                 }
                 None => self.drive(s, base, object, &mut action),
             }
-            return turning_to_shelf_pointing(s, base, action);
+            return self.ready_at_shelf(s, action);
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
         if self.mobile() && !self.hovered && facing.abs() > FACING {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
-            return turning_to_shelf_pointing(s, base, action);
+            return self.ready_at_shelf(s, action);
         }
         if let Some(shelf) = Shelf::of(s) {
             return self.work_at_shelf(s, &shelf, base, object);
@@ -352,10 +400,16 @@ impl PickPlaceOracle {
     /// from where the base takes the hand), grasp or release.
     fn work_at_shelf(&mut self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> [f32; ACTION_DIM] {
         let mut action = [0.0f32; ACTION_DIM];
-        let above = if self.task == OracleTask::Pick { SHELF_ABOVE } else { PLACE_ABOVE };
-        let aim = object + Vector3::new(0.0, 0.0, above);
+        let aim = self.shelf_aim(object);
         let inward = shelf.pointing();
         let ee = s.ee_position();
+        if self.mobile() && self.reach_in.is_none() {
+            // Come to the fridge without a planar reach: the last try, else reach as below.
+            self.reach_in = Some(self.plan_reach_in(s, shelf, base, object));
+            if let Some(Some(plan)) = self.reach_in.clone() {
+                return self.reach_planar(s, &plan, base, aim);
+            }
+        }
         if !self.hovered {
             let entry = shelf.entry(aim);
             let level = s.robot.end_effector(s.data()).map_or(f64::INFINITY, |e| (e.rotation * Vector3::x()).angle(&inward));
@@ -376,6 +430,70 @@ impl PickPlaceOracle {
         let from = carried_by_base(s, self.base_scale, drive);
         action = reach_pointing(s, aim - from, inward).unwrap_or(action);
         action[0] = drive[0];
+        action
+    }
+
+    /// Where the end-effector goes at a shelf: above the object's (or goal's) centre.
+    fn shelf_aim(&self, object: Vector3<f64>) -> Vector3<f64> {
+        let above = if self.task == OracleTask::Pick { SHELF_ABOVE } else { PLACE_ABOVE };
+        object + Vector3::new(0.0, 0.0, above)
+    }
+
+    /// The planar arm's reach at `object` for the base on the line from where it stands,
+    /// unless that line meets the fridge's front more than [`MAX_OBLIQUE`] off square.
+    fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> Option<ReachPlan> {
+        let aim = self.shelf_aim(object);
+        let line = Vector3::new(aim.x - base.x, aim.y - base.y, 0.0);
+        if line.angle(&-shelf.out()) > MAX_OBLIQUE {
+            return None;
+        }
+        let arm = PlanarArm::measure(s)?;
+        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), &s.grid, true)
+    }
+
+    /// `base_action` (the base's part) with, at a fridge shelf, the arm moving joint by joint to
+    /// the planar arm's ready posture.
+    fn ready_at_shelf(&self, s: &EnvState, mut base_action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+        let object = match self.task {
+            OracleTask::Pick => s.target_position(),
+            OracleTask::Place => s.goal,
+        };
+        let ready = Shelf::of(s).and_then(|_| PlanarArm::measure(s)).and_then(|arm| arm.ready(object.z));
+        if let Some(ready) = ready {
+            base_action[2..9].copy_from_slice(&toward_pose(s, &ready)[2..9]);
+        }
+        base_action
+    }
+
+    /// At a fridge shelf, the planar arm's reach: pose the arm (the base facing the aim and
+    /// backing up to the entry if it stands closer), drive it in level to the stance (the arm
+    /// finishing the reach should the grid stop the base short), grasp or release.
+    fn reach_planar(&mut self, s: &EnvState, plan: &ReachPlan, base: crate::robot::BasePose, aim: Vector3<f64>) -> [f32; ACTION_DIM] {
+        self.hovered = true;
+        let ee = s.ee_position();
+        let grasp_at = if self.task == OracleTask::Pick { SHELF_GRASP } else { CLOSE_ENOUGH };
+        let mut action = [0.0f32; ACTION_DIM];
+        if (aim - ee).norm() < grasp_at {
+            action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
+            return action;
+        }
+        let q = s.robot.arm_positions(s.data());
+        let posed = q.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < POSED);
+        let distance = (aim.x - base.x).hypot(aim.y - base.y);
+        // The base's travel (m) per control step at full command.
+        let per_step = DRIVE_PER_STEP * self.base_scale / 1.5;
+        let linear = if !posed {
+            ((distance - plan.entry).min(0.0) / per_step).max(-0.5)
+        } else {
+            ((distance - plan.stance) / per_step).clamp(0.0, reach_in::INSERT_PER_STEP / per_step)
+        };
+        let blocked = crate::robot::move_base(base, linear * self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).blocked;
+        if posed && (distance <= plan.stance + AT_STANCE || blocked) {
+            return reach(s, aim - ee).unwrap_or(action);
+        }
+        action = toward_pose(s, &plan.posture);
+        action[0] = linear as f32;
+        action[1] = turn_toward(base, (aim.y - base.y).atan2(aim.x - base.x)) as f32;
         action
     }
 
@@ -462,15 +580,3 @@ fn across_from(drawer: &Articulation, [x, y]: [f64; 2]) -> bool {
     local.y.abs() <= drawer.footprint(0.0).half[1]
 }
 
-/// `base_action` (the base's part) with, at a fridge shelf, the arm turning the gripper toward
-/// the shelf's pointing along the base's heading, the hand held where it is: the turn takes the
-/// arm longer than the drive.
-fn turning_to_shelf_pointing(s: &EnvState, base: crate::robot::BasePose, mut base_action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
-    if Shelf::of(s).is_some() {
-        let heading = Vector3::new(base.yaw.cos(), base.yaw.sin(), 0.0);
-        if let Some(arm) = reach_pointing(s, Vector3::zeros(), pitched_down(heading)) {
-            base_action[2..9].copy_from_slice(&arm[2..9]);
-        }
-    }
-    base_action
-}

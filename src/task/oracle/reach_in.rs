@@ -1,0 +1,257 @@
+//! Reaching into a fridge shelf with the arm in one vertical plane.
+//!
+//! Between a shelf and the shelf above it, an arm bent freely by the damped least squares met
+//! the upper shelf's front edge with its forearm: on 2026-12-15 every object more than 8 cm
+//! behind the shelf's middle was missed so. Here the three rolls are held at zero, which puts
+//! the Fetch's shoulder lift, elbow flex and wrist flex in the vertical plane that the shoulder
+//! pan turns to: a planar three-link arm. Its posture is solved in closed form for the
+//! end-effector at the aim with the hand pitched a chosen angle, and checked clear of the shelf
+//! below, of what is above (the next shelf, the fridge's top) and of the side walls wherever
+//! the arm is inside the fridge. The base then carries the posed arm in, level, to the aim.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::robot::{BasePose, Footprint};
+use crate::scene::NavGrid;
+use crate::task::action::ARM_SCALE;
+use crate::task::state::EnvState;
+
+/// The arm joints (in the robot spec's order) the plane's geometry rests on: the pan, the
+/// shoulder lift, elbow and wrist flex, with the three rolls between them.
+const PAN: usize = 0;
+const LIFT: usize = 1;
+const ELBOW: usize = 3;
+const WRIST: usize = 5;
+
+/// How far (m) each part of the arm keeps off the shelves and walls: the upper arm and forearm
+/// (links about 0.05 m in radius), the hand (the gripper 0.04 m high, 0.063 m wide).
+const LINK_CLEARANCE: f64 = 0.065;
+const HAND_CLEARANCE: f64 = 0.045;
+/// The end-effector lies this far (m) beyond the fingertips: the hand's check stops short by it.
+const PAST_FINGERTIPS: f64 = 0.05;
+/// The arm counts as inside the fridge this far (m) in front of its front.
+const FRONT_MARGIN: f64 = 0.03;
+/// The ready posture's hand pitch (rad, down) and the end-effector's distance out from the pan
+/// axis (m).
+const READY_PITCH: f64 = 0.5;
+const READY_REACH: f64 = 0.75;
+/// The hand pitches (rad, down positive) tried, and the stance distances' spacing (m).
+const PITCHES: [f64; 10] = [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+const STANCE_STEP: f64 = 0.025;
+/// The base's speed (m per control step) driving the posed arm in, and driving elsewhere.
+pub const INSERT_PER_STEP: f64 = 0.025;
+const DRIVE_PER_STEP: f64 = 0.05;
+
+/// The arm as a planar chain, measured in the live model.
+#[derive(Debug, Clone)]
+pub struct PlanarArm {
+    /// The pan axis in the base frame (x forward, y left; m).
+    pan_axis: [f64; 2],
+    /// The shoulder lift's anchor: how far out from the pan axis and how high (m).
+    shoulder: [f64; 2],
+    /// Shoulder lift to elbow, elbow to wrist flex, wrist flex to the end-effector (m).
+    links: [f64; 3],
+    /// The pan's, shoulder lift's, elbow's and wrist's limits (rad).
+    limits: [(f64, f64); 4],
+}
+
+impl PlanarArm {
+    /// Measures the arm's chain from its joints' anchors: their distances do not change with
+    /// the posture, since each anchor lies on the roll axes of the links around it.
+    pub fn measure(s: &EnvState) -> Option<PlanarArm> {
+        let data = s.data();
+        let anchors = s.robot.arm_joint_anchors(data).ok()?;
+        let limits = s.robot.arm_limits();
+        if anchors.len() != 7 || limits.len() != 7 {
+            return None;
+        }
+        let base = s.robot.base_pose(data).ok()?.to_isometry();
+        let pan = base.inverse_transform_point(&Point3::from(anchors[PAN]));
+        let lift = anchors[LIFT];
+        let ee = s.ee_position();
+        Some(PlanarArm {
+            pan_axis: [pan.x, pan.y],
+            shoulder: [(lift.xy() - anchors[PAN].xy()).norm(), lift.z],
+            links: [(anchors[ELBOW] - lift).norm(), (anchors[WRIST] - anchors[ELBOW]).norm(), (ee - anchors[WRIST]).norm()],
+            limits: [limits[PAN]?, limits[LIFT]?, limits[ELBOW]?, limits[WRIST]?],
+        })
+    }
+
+    /// The shoulder lift's, elbow's, wrist's and end-effector's positions in the plane (out from
+    /// the pan axis, height) for the shoulder lift, elbow and wrist angles `q` (rad; each
+    /// positive bends down).
+    fn points(&self, q: [f64; 3]) -> [[f64; 2]; 4] {
+        let up = [-q[0], -q[0] - q[1], -q[0] - q[1] - q[2]];
+        let mut points = [self.shoulder; 4];
+        for i in 0..3 {
+            points[i + 1] = [points[i][0] + self.links[i] * up[i].cos(), points[i][1] + self.links[i] * up[i].sin()];
+        }
+        points
+    }
+
+    /// The shoulder lift, elbow and wrist angles that put the end-effector at `ee` (in the
+    /// plane) with the hand pitched `pitch` down, the elbow above the line from shoulder to
+    /// wrist or below it; `None` out of reach or past a limit.
+    fn solve(&self, ee: [f64; 2], pitch: f64, elbow_up: bool) -> Option<[f64; 3]> {
+        let [l1, l2, l3] = self.links;
+        let wrist = [ee[0] - l3 * pitch.cos(), ee[1] + l3 * pitch.sin()];
+        let (dr, dz) = (wrist[0] - self.shoulder[0], wrist[1] - self.shoulder[1]);
+        let cos_bend = (dr * dr + dz * dz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        if cos_bend.abs() > 1.0 {
+            return None;
+        }
+        // The forearm's elevation relative to the upper arm's.
+        let bend = cos_bend.acos() * if elbow_up { -1.0 } else { 1.0 };
+        let upper = dz.atan2(dr) - (l2 * bend.sin()).atan2(l1 + l2 * bend.cos());
+        let q = [-upper, -bend, upper + bend + pitch];
+        let within = q.iter().zip(&self.limits[1..]).all(|(&a, &(lo, hi))| (lo..=hi).contains(&a));
+        within.then_some(q)
+    }
+
+    /// The posture to hold while the base drives to the fridge: planar, the hand pitched
+    /// [`READY_PITCH`] down with the end-effector [`READY_REACH`] out from the pan axis (a
+    /// quarter metre beyond rest), at `height` or, out of reach there, at the shoulder's height.
+    /// Turning the wrist from the rest pose (the hand pointing down and back) takes the arm
+    /// longer than most drives; from here the reach in costs only the arm's stretch.
+    pub fn ready(&self, height: f64) -> Option<[f64; 7]> {
+        [height, self.shoulder[1]].into_iter().find_map(|z| self.solve([READY_REACH, z], READY_PITCH, true)).map(|q| PlanarArm::posture(0.0, q))
+    }
+
+    /// The full arm posture (pan, lift, roll, elbow, roll, wrist, roll) with the rolls at zero.
+    fn posture(pan: f64, q: [f64; 3]) -> [f64; 7] {
+        [pan, q[0], 0.0, q[1], 0.0, q[2], 0.0]
+    }
+}
+
+/// The space inside a fridge around a shelf: its frame (+x out of the front), the front's and
+/// the side walls' positions in it, the shelf's height and the height of what is above.
+#[derive(Debug, Clone)]
+pub struct ShelfSpace {
+    pub frame: Isometry3<f64>,
+    pub front: f64,
+    pub half_width: f64,
+    pub floor: f64,
+    pub ceiling: f64,
+}
+
+/// How to reach the aim: the arm's posture, the posture with the hand lifted (to take it out
+/// clear of the shelf), and the base's distance from the aim (in the plane, along its heading)
+/// where the posed arm reaches it and where the whole arm is still outside.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReachPlan {
+    pub posture: [f64; 7],
+    pub lifted: [f64; 7],
+    pub stance: f64,
+    pub entry: f64,
+}
+
+/// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
+/// over the stances from where it stands in (as far as the grid lets it drive, every
+/// [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
+/// the arm (from `q_now`) and drive to the entry, then in; clear with the hand at the aim and
+/// `lift` above it. `mobile` false: from where it stands.
+#[allow(clippy::too_many_arguments)]
+pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, base: BasePose, q_now: &[f64], grid: &NavGrid, mobile: bool) -> Option<ReachPlan> {
+    let (dx, dy) = (aim.x - base.x, aim.y - base.y);
+    let now = dx.hypot(dy);
+    let heading = dy.atan2(dx);
+    let (cos, sin) = (heading.cos(), heading.sin());
+    let stances: Vec<f64> = if mobile {
+        let mut stances = vec![now];
+        let mut d = now - STANCE_STEP;
+        while d > 0.0 && grid.is_free(aim.x - d * cos, aim.y - d * sin) {
+            stances.push(d);
+            d -= STANCE_STEP;
+        }
+        stances
+    } else {
+        vec![now]
+    };
+    let mut best: Option<(ReachPlan, f64)> = None;
+    for &stance in &stances {
+        let pose = BasePose::new(aim.x - stance * cos, aim.y - stance * sin, heading);
+        let (u, v) = (stance - arm.pan_axis[0], -arm.pan_axis[1]);
+        let pan = v.atan2(u);
+        if !(arm.limits[0].0..=arm.limits[0].1).contains(&pan) {
+            continue;
+        }
+        for &pitch in &PITCHES {
+            for elbow_up in [true, false] {
+                let Some(q) = arm.solve([u.hypot(v), aim.z], pitch, elbow_up) else { continue };
+                let Some(raised) = arm.solve([u.hypot(v), aim.z + lift], pitch, elbow_up) else { continue };
+                let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, pan, q), depth_inside(arm, shelf, pose, pan, raised)) else { continue };
+                let (posture, lifted) = (PlanarArm::posture(pan, q), PlanarArm::posture(pan, raised));
+                let entry = stance + inside + FRONT_MARGIN;
+                let pose_steps = posture.iter().zip(q_now).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / ARM_SCALE;
+                let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
+                let cost = pose_steps.max(drive_steps) + (entry - stance) / INSERT_PER_STEP;
+                if best.as_ref().is_none_or(|(_, c)| cost < *c) {
+                    best = Some((ReachPlan { posture, lifted, stance, entry }, cost));
+                }
+            }
+        }
+    }
+    best.map(|(plan, _)| plan)
+}
+
+/// How far (m) the posed arm reaches in past the fridge's front for a base at `pose`, `None`
+/// when some part of it inside would come within its clearance of the shelf, of what is above
+/// or of a side wall.
+fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, pan: f64, q: [f64; 3]) -> Option<f64> {
+    let points = arm.points(q);
+    let base = pose.to_isometry();
+    let mut deepest = 0.0f64;
+    for (i, clearance) in [LINK_CLEARANCE, LINK_CLEARANCE, HAND_CLEARANCE].into_iter().enumerate() {
+        let (from, to) = (points[i], points[i + 1]);
+        let physical = if i == 2 { 1.0 - PAST_FINGERTIPS / arm.links[2] } else { 1.0 };
+        let samples = (arm.links[i] * physical / 0.02).ceil().max(1.0) as usize;
+        for k in 0..=samples {
+            let t = k as f64 / samples as f64 * physical;
+            let (r, z) = (from[0] + (to[0] - from[0]) * t, from[1] + (to[1] - from[1]) * t);
+            let in_base = Point3::new(arm.pan_axis[0] + r * pan.cos(), arm.pan_axis[1] + r * pan.sin(), z);
+            let local = shelf.frame.inverse_transform_point(&(base * in_base));
+            let inside = shelf.front - local.x;
+            if inside + clearance <= 0.0 {
+                continue;
+            }
+            let between = local.z - clearance >= shelf.floor && local.z + clearance <= shelf.ceiling;
+            if !between || local.y.abs() + clearance > shelf.half_width {
+                return None;
+            }
+            deepest = deepest.max(inside);
+        }
+    }
+    Some(deepest)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fetch_like() -> PlanarArm {
+        PlanarArm {
+            pan_axis: [0.03, 0.0],
+            shoulder: [0.117, 0.936],
+            links: [0.352, 0.3215, 0.385],
+            limits: [(-1.6, 1.6), (-1.221, 1.518), (-2.251, 2.251), (-2.16, 2.16)],
+        }
+    }
+
+    #[test]
+    fn a_solved_posture_puts_the_end_effector_at_the_aim_with_the_hand_pitched() {
+        let arm = fetch_like();
+        for elbow_up in [true, false] {
+            for (aim, pitch) in [([1.0, 1.0], 0.0), ([0.95, 1.1], 0.3), ([1.05, 0.95], -0.1)] {
+                let q = arm.solve(aim, pitch, elbow_up).expect("within reach");
+                let points = arm.points(q);
+                assert!((points[3][0] - aim[0]).abs() < 1e-9 && (points[3][1] - aim[1]).abs() < 1e-9, "{points:?}");
+                let hand = (points[3][1] - points[2][1]).atan2(points[3][0] - points[2][0]);
+                assert!((hand + pitch).abs() < 1e-9, "hand elevation {hand}");
+                let ([sr, sz], [er, ez], [wr, wz]) = (points[0], points[1], points[2]);
+                let above = (wr - sr) * (ez - sz) - (wz - sz) * (er - sr) > 0.0;
+                assert_eq!(above, elbow_up, "the elbow's side of the line from shoulder to wrist");
+            }
+        }
+        assert!(arm.solve([2.0, 1.0], 0.0, true).is_none(), "beyond the arm's length");
+    }
+}
