@@ -7,7 +7,8 @@
 //! Each line: the step, the action (base linear and angular, gripper), the work articulation's
 //! joint, the end-effector's distance to its handle, the target's to its goal, the hand's to rest, what
 //! is held, the base pose, the collision force, the reward and any failure; every tenth step the
-//! base and hand in the door's frame and the target's position; contacts over 50 N by body.
+//! base and hand in the door's frame and the target's position; contacts over 50 N by body, with
+//! where they are in the world and in the work receptacle's furniture's frame.
 
 use std::path::Path;
 use std::process::ExitCode;
@@ -66,7 +67,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
         }
         for c in s.data().contacts().filter(|c| c.force.norm() > 50.0) {
             let name = |b| s.scene.model.name(ObjKind::Body, b).unwrap_or("?").to_string();
-            println!("      contact {} - {} f={:.0} d={:.3} at {:.2?}", name(c.body1), name(c.body2), c.force.norm(), c.distance, c.position.as_slice());
+            let furniture = s.apartment.container_of(&s.work_receptacle).map(|f| f.furniture_frame.inverse_transform_point(&Point3::from(c.position)));
+            println!("      contact {} - {} f={:.0} d={:.3} at {:.2?} (furniture frame {:.2?})", name(c.body1), name(c.body2), c.force.norm(), c.distance, c.position.as_slice(), furniture.map(|p| [p.x, p.y, p.z]));
         }
         if result.terminated || result.truncated {
             println!("success {}", result.info.success);

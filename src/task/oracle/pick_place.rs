@@ -37,7 +37,7 @@ const HOVER: f64 = 0.25;
 /// while the target lies farther than this from the base (in the plane), the base at this
 /// normalized speed; aim this far above the object's centre, and grasp once the hand is this
 /// close to it; lift this little, and take the hand out within so many steps.
-const SHELF_STANCE: std::ops::Range<f64> = 0.65..0.85;
+const SHELF_STANCE: std::ops::Range<f64> = 0.8..1.0;
 const SHELF_STANCE_SIDEWAYS: f64 = 0.15;
 const SHELF_STANCE_SIDEWAYS_MOST: f64 = 0.4;
 const SHELF_ENTRY: f64 = 0.1;
@@ -50,6 +50,9 @@ const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
 /// A fridge shelf's receptacle stops this far (m) short of the side walls (`scene/furniture.rs`).
 const WALL_GAP: f64 = 0.03;
+/// Backing up to the planar arm's entry waits until the base faces the aim this closely (its
+/// normalized turn command).
+const FACING_TO_BACK: f64 = 0.2;
 /// The planar arm reaches in only along a line within this (rad) of square to the fridge's front.
 const MAX_OBLIQUE: f64 = 0.5;
 /// The planar arm counts as posed within this (rad) of its posture at every joint.
@@ -184,6 +187,8 @@ pub struct PickPlaceOracle {
     /// At a fridge shelf (mobile): the planar arm's reach in, planned once the base has come and
     /// turned to the object (`None` inside when no clear reach was found).
     reach_in: Option<Option<ReachPlan>>,
+    /// The planar arm has been posed at the entry: the base carries it in.
+    posed: bool,
     /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
     leave_steps: usize,
     left_shelf: bool,
@@ -210,6 +215,7 @@ impl PickPlaceOracle {
             lifted: false,
             lift_steps: 0,
             reach_in: None,
+            posed: false,
             leave_steps: 0,
             left_shelf: false,
             back_steps: 0,
@@ -305,7 +311,7 @@ impl PickPlaceOracle {
         if planar.is_some() {
             // The posed arm comes out the way the base took it in.
             let mut back = [0.0f32; ACTION_DIM];
-            back[0] = -0.5;
+            back[0] = -1.0;
             return Some(back);
         }
         let base = [if self.mobile() { -SHELF_DRIVE } else { 0.0 }, 0.0];
@@ -335,7 +341,9 @@ impl PickPlaceOracle {
         self.stranded |= self.stalls >= 2 * MAX_STALLS;
         // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
         if let Some(shelf) = Shelf::of(s).filter(|_| self.mobile()) {
-            if self.reach_in.is_none() {
+            // Planned again at every step until posed: the base turning and backing up moves
+            // it off the line it planned on.
+            if !self.posed {
                 self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
             }
             if let Some(Some(plan)) = self.reach_in.clone() {
@@ -448,7 +456,7 @@ impl PickPlaceOracle {
             return None;
         }
         let arm = PlanarArm::measure(s)?;
-        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), &s.grid, true)
+        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, true)
     }
 
     /// `base_action` (the base's part) with, at a fridge shelf, the arm moving joint by joint to
@@ -478,22 +486,31 @@ impl PickPlaceOracle {
             return action;
         }
         let q = s.robot.arm_positions(s.data());
-        let posed = q.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < POSED);
         let distance = (aim.x - base.x).hypot(aim.y - base.y);
+        let facing = turn_toward(base, (aim.y - base.y).atan2(aim.x - base.x));
         // The base's travel (m) per control step at full command.
         let per_step = DRIVE_PER_STEP * self.base_scale / 1.5;
-        let linear = if !posed {
-            ((distance - plan.entry).min(0.0) / per_step).max(-0.5)
-        } else {
-            ((distance - plan.stance) / per_step).clamp(0.0, reach_in::INSERT_PER_STEP / per_step)
-        };
+        let outside = distance >= plan.entry - AT_STANCE;
+        self.posed |= outside && q.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < POSED);
+        if !self.posed {
+            // Back up to the entry first, then pose the arm there, turning to the aim: an arm
+            // posed closer in, or turned with the base, would meet the fridge's front.
+            if outside {
+                action = toward_pose(s, &plan.posture);
+            }
+            let turned = facing.abs() < FACING_TO_BACK;
+            action[0] = if turned { ((distance - plan.entry).min(0.0) / per_step).max(-0.5) as f32 } else { 0.0 };
+            action[1] = facing as f32;
+            return action;
+        }
+        let linear = ((distance - plan.stance) / per_step).clamp(0.0, 1.0);
         let blocked = crate::robot::move_base(base, linear * self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).blocked;
-        if posed && (distance <= plan.stance + AT_STANCE || blocked) {
+        if distance <= plan.stance + AT_STANCE || blocked {
             return reach(s, aim - ee).unwrap_or(action);
         }
         action = toward_pose(s, &plan.posture);
         action[0] = linear as f32;
-        action[1] = turn_toward(base, (aim.y - base.y).atan2(aim.x - base.x)) as f32;
+        action[1] = facing as f32;
         action
     }
 

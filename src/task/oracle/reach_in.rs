@@ -38,8 +38,8 @@ const READY_REACH: f64 = 0.75;
 /// The hand pitches (rad, down positive) tried, and the stance distances' spacing (m).
 const PITCHES: [f64; 10] = [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
 const STANCE_STEP: f64 = 0.025;
-/// The base's speed (m per control step) driving the posed arm in, and driving elsewhere.
-pub const INSERT_PER_STEP: f64 = 0.025;
+/// The base's speed (m per control step) at full command, with which it carries the posed arm
+/// in and out.
 const DRIVE_PER_STEP: f64 = 0.05;
 
 /// The arm as a planar chain, measured in the live model.
@@ -148,10 +148,10 @@ pub struct ReachPlan {
 /// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
 /// over the stances from where it stands in (as far as the grid lets it drive, every
 /// [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
-/// the arm (from `q_now`) and drive to the entry, then in; clear with the hand at the aim and
-/// `lift` above it. `mobile` false: from where it stands.
+/// the arm (from `q_now`) and drive to the entry, in, out and the arm back to its rest pose;
+/// clear with the hand at the aim and `lift` above it. `mobile` false: from where it stands.
 #[allow(clippy::too_many_arguments)]
-pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, base: BasePose, q_now: &[f64], grid: &NavGrid, mobile: bool) -> Option<ReachPlan> {
+pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, base: BasePose, q_now: &[f64], rest: &[f64], grid: &NavGrid, mobile: bool) -> Option<ReachPlan> {
     let (dx, dy) = (aim.x - base.x, aim.y - base.y);
     let now = dx.hypot(dy);
     let heading = dy.atan2(dx);
@@ -182,9 +182,9 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, pan, q), depth_inside(arm, shelf, pose, pan, raised)) else { continue };
                 let (posture, lifted) = (PlanarArm::posture(pan, q), PlanarArm::posture(pan, raised));
                 let entry = stance + inside + FRONT_MARGIN;
-                let pose_steps = posture.iter().zip(q_now).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / ARM_SCALE;
+                let steps_from = |q: &[f64]| posture.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / ARM_SCALE;
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
-                let cost = pose_steps.max(drive_steps) + (entry - stance) / INSERT_PER_STEP;
+                let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
                     best = Some((ReachPlan { posture, lifted, stance, entry }, cost));
                 }
