@@ -115,16 +115,22 @@ fn carried_by_base(s: &EnvState, base_scale: f64, base_command: [f32; 2]) -> Vec
     (next.to_isometry() * now.to_isometry().inverse() * nalgebra::Point3::from(ee)).coords
 }
 
-/// An arm action toward the rest pose, joint by joint.
+/// An arm action toward the rest pose, joint by joint (from where the joints are).
 fn toward_rest_pose(s: &EnvState) -> [f32; ACTION_DIM] {
-    toward_pose(s, s.robot.rest_pose())
+    toward_pose(s.robot.rest_pose(), &s.robot.arm_positions(s.data()))
 }
 
-/// An arm action toward `pose` (rad, one per arm joint), each joint as fast as a step allows.
-fn toward_pose(s: &EnvState, pose: &[f64]) -> [f32; ACTION_DIM] {
+/// An arm action that moves the PD targets toward `pose` (rad, one per arm joint), each joint as
+/// fast as a step allows: it gets there in its distance over the step's, the joints trailing
+/// their targets by the PD loop's lag.
+fn toward_pose_targets(s: &EnvState, pose: &[f64]) -> [f32; ACTION_DIM] {
+    toward_pose(pose, &s.robot.arm_targets(s.data()))
+}
+
+/// An arm action from `from` (the joints' positions or PD targets) toward `pose`.
+fn toward_pose(pose: &[f64], from: &[f64]) -> [f32; ACTION_DIM] {
     let mut action = [0.0f32; ACTION_DIM];
-    let q = s.robot.arm_positions(s.data());
-    for (j, (&now, &goal)) in q.iter().zip(pose).enumerate() {
+    for (j, (&now, &goal)) in from.iter().zip(pose).enumerate() {
         action[2 + j] = ((goal - now) / ARM_SCALE).clamp(-1.0, 1.0) as f32;
     }
     action

@@ -19,7 +19,7 @@
 use nalgebra::Vector3;
 
 use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{turn_toward, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose, toward_rest_pose};
+use super::{turn_toward, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -55,8 +55,9 @@ const WALL_GAP: f64 = 0.03;
 const FACING_TO_BACK: f64 = 0.2;
 /// The planar arm reaches in only along a line within this (rad) of square to the fridge's front.
 const MAX_OBLIQUE: f64 = 0.5;
-/// The planar arm counts as posed within this (rad) of its posture at every joint.
-const POSED: f64 = 0.03;
+/// The planar arm counts as posed once its PD targets are its posture and its joints within
+/// this (rad) of it (an arm held out sags a few hundredths under the PD loop).
+const POSED: f64 = 0.1;
 /// How far (m) short of its planned stance the base may stop driving in.
 const AT_STANCE: f64 = 0.005;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
@@ -249,8 +250,12 @@ impl PickPlaceOracle {
                     if let Some(action) = self.leave_shelf(s, &shelf) {
                         return action;
                     }
-                    // Out of the fridge: no lift.
+                    // Out of the fridge: no lift. The planar arm came out all clear: it backs
+                    // away no farther.
                     (self.lift, self.lifted) = (Some(s.ee_position()), true);
+                    if self.reach_in.as_ref().is_some_and(|p| p.is_some()) {
+                        self.back_steps = MAX_BACK_STEPS;
+                    }
                 }
                 None => self.left_shelf = true,
             }
@@ -274,6 +279,14 @@ impl PickPlaceOracle {
                     back[0] = -0.6;
                     return back;
                 }
+            }
+        }
+        // The planar arm goes straight to the planar posture nearest it that has the
+        // end-effector at rest.
+        if self.reach_in.as_ref().is_some_and(|p| p.is_some()) {
+            let rest = PlanarArm::measure(s).and_then(|arm| arm.nearest_posture(s.rest_in_base, &s.robot.arm_targets(data)));
+            if let Some(rest) = rest {
+                return toward_pose_targets(s, &rest);
             }
         }
         // Carry it in a straight line to the rest position (unless that makes no headway),
@@ -303,7 +316,7 @@ impl PickPlaceOracle {
         let planar = self.reach_in.clone().flatten();
         if !self.lifted && (raised - ee).norm() > 0.01 && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
             return Some(match &planar {
-                Some(plan) => toward_pose(s, &plan.lifted),
+                Some(plan) => toward_pose_targets(s, &plan.lifted),
                 None => reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]),
             });
         }
@@ -341,9 +354,12 @@ impl PickPlaceOracle {
         self.stranded |= self.stalls >= 2 * MAX_STALLS;
         // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
         if let Some(shelf) = Shelf::of(s).filter(|_| self.mobile()) {
-            // Planned again at every step until posed: the base turning and backing up moves
-            // it off the line it planned on.
-            if !self.posed {
+            // Planned again at every step until the base stands at the entry (turning and
+            // backing up moved it off the line it planned on); kept from there, or the arm
+            // would chase a posture that its own motion moves (the cost counts its steps).
+            let aim = self.shelf_aim(object);
+            let at_entry = self.reach_in.clone().flatten().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
+            if !self.posed && !at_entry {
                 self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
             }
             if let Some(Some(plan)) = self.reach_in.clone() {
@@ -367,12 +383,12 @@ impl PickPlaceOracle {
                 }
                 None => self.drive(s, base, object, &mut action),
             }
-            return self.ready_at_shelf(s, action);
+            return action;
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
         if self.mobile() && !self.hovered && facing.abs() > FACING {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
-            return self.ready_at_shelf(s, action);
+            return action;
         }
         if let Some(shelf) = Shelf::of(s) {
             return self.work_at_shelf(s, &shelf, base, object);
@@ -456,21 +472,8 @@ impl PickPlaceOracle {
             return None;
         }
         let arm = PlanarArm::measure(s)?;
-        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, true)
-    }
-
-    /// `base_action` (the base's part) with, at a fridge shelf, the arm moving joint by joint to
-    /// the planar arm's ready posture.
-    fn ready_at_shelf(&self, s: &EnvState, mut base_action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
-        let object = match self.task {
-            OracleTask::Pick => s.target_position(),
-            OracleTask::Place => s.goal,
-        };
-        let ready = Shelf::of(s).and_then(|_| PlanarArm::measure(s)).and_then(|arm| arm.ready(object.z));
-        if let Some(ready) = ready {
-            base_action[2..9].copy_from_slice(&toward_pose(s, &ready)[2..9]);
-        }
-        base_action
+        let keep = self.reach_in.clone().flatten().map(|p| (p.pitch, p.elbow_up));
+        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, keep)
     }
 
     /// At a fridge shelf, the planar arm's reach: pose the arm (the base facing the aim and
@@ -491,12 +494,14 @@ impl PickPlaceOracle {
         // The base's travel (m) per control step at full command.
         let per_step = DRIVE_PER_STEP * self.base_scale / 1.5;
         let outside = distance >= plan.entry - AT_STANCE;
-        self.posed |= outside && q.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < POSED);
+        let targets = s.robot.arm_targets(s.data());
+        let near = |now: &[f64], within: f64| now.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < within);
+        self.posed |= outside && near(&targets, 1e-3) && near(&q, POSED);
         if !self.posed {
             // Back up to the entry first, then pose the arm there, turning to the aim: an arm
             // posed closer in, or turned with the base, would meet the fridge's front.
             if outside {
-                action = toward_pose(s, &plan.posture);
+                action = toward_pose_targets(s, &plan.posture);
             }
             let turned = facing.abs() < FACING_TO_BACK;
             action[0] = if turned { ((distance - plan.entry).min(0.0) / per_step).max(-0.5) as f32 } else { 0.0 };
@@ -508,7 +513,7 @@ impl PickPlaceOracle {
         if distance <= plan.stance + AT_STANCE || blocked {
             return reach(s, aim - ee).unwrap_or(action);
         }
-        action = toward_pose(s, &plan.posture);
+        action = toward_pose_targets(s, &plan.posture);
         action[0] = linear as f32;
         action[1] = facing as f32;
         action

@@ -31,10 +31,6 @@ const HAND_CLEARANCE: f64 = 0.045;
 const PAST_FINGERTIPS: f64 = 0.05;
 /// The arm counts as inside the fridge this far (m) in front of its front.
 const FRONT_MARGIN: f64 = 0.03;
-/// The ready posture's hand pitch (rad, down) and the end-effector's distance out from the pan
-/// axis (m).
-const READY_PITCH: f64 = 0.5;
-const READY_REACH: f64 = 0.75;
 /// The hand pitches (rad, down positive) tried, and the stance distances' spacing (m).
 const PITCHES: [f64; 10] = [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
 const STANCE_STEP: f64 = 0.025;
@@ -108,13 +104,20 @@ impl PlanarArm {
         within.then_some(q)
     }
 
-    /// The posture to hold while the base drives to the fridge: planar, the hand pitched
-    /// [`READY_PITCH`] down with the end-effector [`READY_REACH`] out from the pan axis (a
-    /// quarter metre beyond rest), at `height` or, out of reach there, at the shoulder's height.
-    /// Turning the wrist from the rest pose (the hand pointing down and back) takes the arm
-    /// longer than most drives; from here the reach in costs only the arm's stretch.
-    pub fn ready(&self, height: f64) -> Option<[f64; 7]> {
-        [height, self.shoulder[1]].into_iter().find_map(|z| self.solve([READY_REACH, z], READY_PITCH, true)).map(|q| PlanarArm::posture(0.0, q))
+    /// Of the planar postures that put the end-effector at `ee` (in the base frame), the one
+    /// nearest `from` (the fewest steps, each joint moving at most a step's worth): after a
+    /// reach in, rest is a position of the end-effector, and the rest pose's wrist lies a
+    /// second's turn away.
+    pub fn nearest_posture(&self, ee: Vector3<f64>, from: &[f64]) -> Option<[f64; 7]> {
+        let (u, v) = (ee.x - self.pan_axis[0], ee.y - self.pan_axis[1]);
+        let pan = v.atan2(u);
+        let travel = |q: &[f64; 7]| q.iter().zip(from).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+        (0..=44)
+            .map(|i| -0.2 + 0.05 * f64::from(i))
+            .flat_map(|pitch| [true, false].map(|up| self.solve([u.hypot(v), ee.z], pitch, up)))
+            .flatten()
+            .map(|q| PlanarArm::posture(pan, q))
+            .min_by(|a, b| travel(a).total_cmp(&travel(b)))
     }
 
     /// The full arm posture (pan, lift, roll, elbow, roll, wrist, roll) with the rolls at zero.
@@ -143,30 +146,30 @@ pub struct ReachPlan {
     pub lifted: [f64; 7],
     pub stance: f64,
     pub entry: f64,
+    /// The hand's pitch (rad, down) and whether the elbow is above the shoulder-wrist line.
+    pub pitch: f64,
+    pub elbow_up: bool,
 }
 
 /// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
 /// over the stances from where it stands in (as far as the grid lets it drive, every
 /// [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
 /// the arm (from `q_now`) and drive to the entry, in, out and the arm back to its rest pose;
-/// clear with the hand at the aim and `lift` above it. `mobile` false: from where it stands.
+/// clear with the hand at the aim and `lift` above it. `keep`: only this pitch and elbow (a plan
+/// made again as the base moves keeps its shape, rather than drifting with the arm's posture
+/// in the cost).
 #[allow(clippy::too_many_arguments)]
-pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, base: BasePose, q_now: &[f64], rest: &[f64], grid: &NavGrid, mobile: bool) -> Option<ReachPlan> {
+pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, base: BasePose, q_now: &[f64], rest: &[f64], grid: &NavGrid, keep: Option<(f64, bool)>) -> Option<ReachPlan> {
     let (dx, dy) = (aim.x - base.x, aim.y - base.y);
     let now = dx.hypot(dy);
     let heading = dy.atan2(dx);
     let (cos, sin) = (heading.cos(), heading.sin());
-    let stances: Vec<f64> = if mobile {
-        let mut stances = vec![now];
-        let mut d = now - STANCE_STEP;
-        while d > 0.0 && grid.is_free(aim.x - d * cos, aim.y - d * sin) {
-            stances.push(d);
-            d -= STANCE_STEP;
-        }
-        stances
-    } else {
-        vec![now]
-    };
+    let mut stances = vec![now];
+    let mut d = now - STANCE_STEP;
+    while d > 0.0 && grid.is_free(aim.x - d * cos, aim.y - d * sin) {
+        stances.push(d);
+        d -= STANCE_STEP;
+    }
     let mut best: Option<(ReachPlan, f64)> = None;
     for &stance in &stances {
         let pose = BasePose::new(aim.x - stance * cos, aim.y - stance * sin, heading);
@@ -177,6 +180,9 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
         }
         for &pitch in &PITCHES {
             for elbow_up in [true, false] {
+                if keep.is_some_and(|k| k != (pitch, elbow_up)) {
+                    continue;
+                }
                 let Some(q) = arm.solve([u.hypot(v), aim.z], pitch, elbow_up) else { continue };
                 let Some(raised) = arm.solve([u.hypot(v), aim.z + lift], pitch, elbow_up) else { continue };
                 let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, pan, q), depth_inside(arm, shelf, pose, pan, raised)) else { continue };
@@ -186,7 +192,7 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
                 let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                    best = Some((ReachPlan { posture, lifted, stance, entry }, cost));
+                    best = Some((ReachPlan { posture, lifted, stance, entry, pitch, elbow_up }, cost));
                 }
             }
         }
