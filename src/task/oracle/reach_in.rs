@@ -260,4 +260,25 @@ mod tests {
         }
         assert!(arm.solve([2.0, 1.0], 0.0, true).is_none(), "beyond the arm's length");
     }
+
+    #[test]
+    fn the_measured_planar_arm_predicts_where_mujoco_puts_the_end_effector() {
+        let config = crate::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
+        let mut env = crate::task::RearrangeEnv::new(config).unwrap();
+        env.reset(Some(0)).unwrap();
+        let arm = PlanarArm::measure(env.state().unwrap()).expect("the Fetch's arm is planar with its rolls at zero");
+        for (pan, ee, pitch) in [(0.0, [0.95, 1.0], 0.4), (0.3, [1.0, 1.1], 0.2), (-0.2, [0.85, 0.9], 0.6)] {
+            let q = arm.solve(ee, pitch, true).expect("within reach");
+            let s = env.state_mut().unwrap();
+            s.robot.set_arm(&mut s.scene.data, &PlanarArm::posture(pan, q));
+            s.scene.data.forward().unwrap();
+            let measured = s.robot.end_effector_in_base(s.data()).unwrap();
+            let r = ee[0];
+            let predicted = Vector3::new(arm.pan_axis[0] + r * f64::cos(pan), arm.pan_axis[1] + r * f64::sin(pan), ee[1]);
+            // Heights: the base's frame sits on the floor.
+            let base_height = s.data().body_pose(s.robot.base_body).unwrap().translation.z;
+            let error = (measured + Vector3::new(0.0, 0.0, base_height) - predicted).norm();
+            assert!(error < 1e-3, "planar model {predicted:?}, MuJoCo {measured:?}");
+        }
+    }
 }
