@@ -19,7 +19,7 @@
 use nalgebra::Vector3;
 
 use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{turn_toward, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
+use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -490,7 +490,9 @@ impl PickPlaceOracle {
         }
         let q = s.robot.arm_positions(s.data());
         let distance = (aim.x - base.x).hypot(aim.y - base.y);
-        let facing = turn_toward(base, (aim.y - base.y).atan2(aim.x - base.x));
+        // Turn to face the aim in as few steps as the base's turn rate allows.
+        let turn = wrap_angle((aim.y - base.y).atan2(aim.x - base.x) - base.yaw);
+        let facing = (turn / (TURN_PER_STEP * self.base_scale / 1.5)).clamp(-1.0, 1.0);
         // The base's travel (m) per control step at full command.
         let per_step = DRIVE_PER_STEP * self.base_scale / 1.5;
         let outside = distance >= plan.entry - AT_STANCE;
@@ -504,7 +506,7 @@ impl PickPlaceOracle {
                 action = toward_pose_targets(s, &plan.posture);
             }
             let turned = facing.abs() < FACING_TO_BACK;
-            action[0] = if turned { ((distance - plan.entry).min(0.0) / per_step).max(-0.5) as f32 } else { 0.0 };
+            action[0] = if turned { ((distance - plan.entry).min(0.0) / per_step).max(-1.0) as f32 } else { 0.0 };
             action[1] = facing as f32;
             return action;
         }
