@@ -9,12 +9,16 @@
 //! torso and shoulder meet it) and stands across from the drawer.
 //!
 //! A fridge shelf has a shelf above it, and the arm's rest pose holds the forearm at the top
-//! shelf's height 0.56 m ahead of the base: there the base stands 0.65–0.85 m off the fridge's
-//! front, across from the object (or as nearly as an open door lets it), the arm turning the
-//! gripper on the way to point in and 0.5 rad down; the hand lines up with the target 10 cm
-//! outside the front, then goes straight in, the base driving closer while the target is out of
-//! the arm's comfortable reach; it grasps within 10 cm (going on would push the object along the
-//! shelf) and leaves the same way, lifted 3 cm, the base backing off.
+//! shelf's height 0.56 m ahead of the base. The mobile variants reach in with the planar arm
+//! (`reach_in`): from wherever the line to the object meets the fridge's front nearly square and
+//! a clear posture reaches it, the base backs up to where the posed arm is all outside, the arm
+//! poses there (the rolls at zero, the hand pitched level or a little down), the base drives it
+//! in level, the gripper grasps or releases, the hand lifts 3 cm and the base backs it out, the
+//! arm folding toward the rest position wherever that stays clear. Until then the base heads
+//! for a stance 0.8–1.0 m off the front, across from the object. The stationary variants line
+//! the hand up 10 cm outside the front, pointing in and 0.5 rad down, and go straight in by
+//! inverse kinematics; they grasp within 10 cm (going on would push the object along the
+//! shelf) and leave the same way.
 
 use nalgebra::Vector3;
 
@@ -48,6 +52,10 @@ const SHELF_ABOVE: f64 = 0.03;
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
+/// The object at the hand reaches out from its centre its half height times this (a box turned
+/// with the hand reaches its corners, a quarter farther for the cracker box), plus this (m).
+const HELD_TILT: f64 = 1.25;
+const HELD_MARGIN: f64 = 0.01;
 /// A fridge shelf's receptacle stops this far (m) short of the side walls (`scene/furniture.rs`).
 const WALL_GAP: f64 = 0.03;
 /// Backing up to the planar arm's entry waits until the base faces the aim this closely (its
@@ -135,12 +143,16 @@ impl Shelf {
         let receptacle = s.apartment.receptacle(&s.work_receptacle)?;
         let target = s.grasp.objects.get(s.target)?.body;
         let above = s.data().ray(&aim, &Vector3::z(), target).unwrap_or(f64::INFINITY);
+        let floor = receptacle.surface_center().z;
+        // The object stands on the shelf (or will): its centre is its half height above it.
+        let half_height = (s.goal.z - floor).max(0.0);
         Some(ShelfSpace {
             frame: self.frame,
             front: FRIDGE_FRONT,
             half_width: receptacle.shape.half_extents.y + WALL_GAP,
-            floor: receptacle.surface_center().z,
+            floor,
             ceiling: aim.z + above,
+            held_reach: half_height * HELD_TILT + HELD_MARGIN,
         })
     }
 
@@ -313,25 +325,45 @@ impl PickPlaceOracle {
             self.left_shelf = true;
             return None;
         }
-        let planar = self.reach_in.clone().flatten();
+        if let Some(plan) = self.reach_in.clone().flatten() {
+            return Some(self.leave_planar(s, &plan, raised));
+        }
         if !self.lifted && (raised - ee).norm() > 0.01 && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
-            return Some(match &planar {
-                Some(plan) => toward_pose_targets(s, &plan.lifted),
-                None => reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]),
-            });
+            return Some(reach_pointing(s, raised - ee, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]));
         }
         self.lifted = true;
-        if planar.is_some() {
-            // The posed arm comes out the way the base took it in.
-            let mut back = [0.0f32; ACTION_DIM];
-            back[0] = -1.0;
-            return Some(back);
-        }
         let base = [if self.mobile() { -SHELF_DRIVE } else { 0.0 }, 0.0];
         let from = carried_by_base(s, self.base_scale, base);
         let mut action = reach_pointing(s, shelf.entry(raised) - from, shelf.pointing()).unwrap_or([0.0; ACTION_DIM]);
         action[0] = base[0];
         Some(action)
+    }
+
+    /// Takes the planar arm out: lifted to `raised` (its PD targets at the plan's lifted posture
+    /// and the hand halfway up), then the base backing out at full speed, the arm meanwhile
+    /// folding toward its rest position wherever its next posture at the base's next pose is
+    /// checked clear.
+    fn leave_planar(&mut self, s: &EnvState, plan: &ReachPlan, raised: Vector3<f64>) -> [f32; ACTION_DIM] {
+        let targets = s.robot.arm_targets(s.data());
+        if !self.lifted {
+            let at_lifted = targets.iter().zip(&plan.lifted).all(|(a, b)| (a - b).abs() < 1e-3);
+            if !(at_lifted && s.ee_position().z >= raised.z - SHELF_LIFT / 2.0) && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
+                return toward_pose_targets(s, &plan.lifted);
+            }
+            self.lifted = true;
+        }
+        let mut action = [0.0f32; ACTION_DIM];
+        action[0] = -1.0;
+        let (Ok(base), Some(arm)) = (s.robot.base_pose(s.data()), PlanarArm::measure(s)) else { return action };
+        let next_base = crate::robot::move_base(base, -self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).pose;
+        if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
+            let fold = toward_pose_targets(s, &rest);
+            let next: [f64; 7] = std::array::from_fn(|j| targets[j] + f64::from(fold[2 + j]) * crate::task::action::ARM_SCALE);
+            if reach_in::is_clear(&arm, &plan.space, next_base, &next) {
+                action[2..9].copy_from_slice(&fold[2..9]);
+            }
+        }
+        action
     }
 
     /// Go to where the object is (Pick) or goes (Place), reach from above (from the front,

@@ -23,10 +23,12 @@ const LIFT: usize = 1;
 const ELBOW: usize = 3;
 const WRIST: usize = 5;
 
-/// How far (m) each part of the arm keeps off the shelves and walls: the upper arm and forearm
-/// (links about 0.05 m in radius), the hand (the gripper 0.04 m high, 0.063 m wide).
+/// How far (m) each part of the arm keeps off the shelves and walls: the upper arm, forearm and
+/// wrist (links about 0.05 m in radius), the gripper (0.04 m high, 0.063 m wide).
 const LINK_CLEARANCE: f64 = 0.065;
 const HAND_CLEARANCE: f64 = 0.045;
+/// The wrist's links (wrist flex to roll, m), as thick as the forearm; the gripper beyond.
+const WRIST_LENGTH: f64 = 0.14;
 /// The end-effector lies this far (m) beyond the fingertips: the hand's check stops short by it.
 const PAST_FINGERTIPS: f64 = 0.05;
 /// The arm counts as inside the fridge this far (m) in front of its front.
@@ -128,13 +130,15 @@ impl PlanarArm {
 
 /// The space inside a fridge around a shelf: its frame (+x out of the front), the front's and
 /// the side walls' positions in it, the shelf's height and the height of what is above.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ShelfSpace {
     pub frame: Isometry3<f64>,
     pub front: f64,
     pub half_width: f64,
     pub floor: f64,
     pub ceiling: f64,
+    /// How far (m) the object at the end-effector (to be grasped, or held) reaches out from it.
+    pub held_reach: f64,
 }
 
 /// How to reach the aim: the arm's posture, the posture with the hand lifted (to take it out
@@ -149,6 +153,8 @@ pub struct ReachPlan {
     /// The hand's pitch (rad, down) and whether the elbow is above the shoulder-wrist line.
     pub pitch: f64,
     pub elbow_up: bool,
+    /// The space it was checked in.
+    pub space: ShelfSpace,
 }
 
 /// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
@@ -192,12 +198,18 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
                 let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                    best = Some((ReachPlan { posture, lifted, stance, entry, pitch, elbow_up }, cost));
+                    best = Some((ReachPlan { posture, lifted, stance, entry, pitch, elbow_up, space: shelf.clone() }, cost));
                 }
             }
         }
     }
     best.map(|(plan, _)| plan)
+}
+
+/// Whether the planar `posture` (its rolls at zero) keeps every part of the arm inside the
+/// fridge clear, the base at `pose`.
+pub fn is_clear(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> bool {
+    depth_inside(arm, shelf, pose, posture[PAN], [posture[LIFT], posture[ELBOW], posture[WRIST]]).is_some()
 }
 
 /// How far (m) the posed arm reaches in past the fridge's front for a base at `pose`, `None`
@@ -207,25 +219,31 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, pan: f64, q
     let points = arm.points(q);
     let base = pose.to_isometry();
     let mut deepest = 0.0f64;
-    for (i, clearance) in [LINK_CLEARANCE, LINK_CLEARANCE, HAND_CLEARANCE].into_iter().enumerate() {
+    // The links and the hand to its fingertips (sampled every 2 cm), each kept its clearance off
+    // everything; the object at the end-effector, which stands on the shelf at the aim, kept
+    // its reach off what is above (turned with the hand, a box's corner rises) and the hand's
+    // clearance off the walls.
+    let wrist = WRIST_LENGTH / arm.links[2];
+    let parts = [(0, LINK_CLEARANCE, 0.0, 1.0), (1, LINK_CLEARANCE, 0.0, 1.0), (2, LINK_CLEARANCE, 0.0, wrist), (2, HAND_CLEARANCE, wrist, 1.0 - PAST_FINGERTIPS / arm.links[2])];
+    let samples_of = |&(i, clearance, from, to): &(usize, f64, f64, f64)| {
+        let samples = (arm.links[i] * (to - from) / 0.02).ceil().max(1.0) as usize;
+        (0..=samples).map(move |k| (i, [clearance; 3], from + k as f64 / samples as f64 * (to - from)))
+    };
+    let held = std::iter::once((2, [shelf.held_reach, 0.0, shelf.held_reach], 1.0));
+    for (i, [above, below, beside], t) in parts.iter().flat_map(samples_of).chain(held) {
         let (from, to) = (points[i], points[i + 1]);
-        let physical = if i == 2 { 1.0 - PAST_FINGERTIPS / arm.links[2] } else { 1.0 };
-        let samples = (arm.links[i] * physical / 0.02).ceil().max(1.0) as usize;
-        for k in 0..=samples {
-            let t = k as f64 / samples as f64 * physical;
-            let (r, z) = (from[0] + (to[0] - from[0]) * t, from[1] + (to[1] - from[1]) * t);
-            let in_base = Point3::new(arm.pan_axis[0] + r * pan.cos(), arm.pan_axis[1] + r * pan.sin(), z);
-            let local = shelf.frame.inverse_transform_point(&(base * in_base));
-            let inside = shelf.front - local.x;
-            if inside + clearance <= 0.0 {
-                continue;
-            }
-            let between = local.z - clearance >= shelf.floor && local.z + clearance <= shelf.ceiling;
-            if !between || local.y.abs() + clearance > shelf.half_width {
-                return None;
-            }
-            deepest = deepest.max(inside);
+        let (r, z) = (from[0] + (to[0] - from[0]) * t, from[1] + (to[1] - from[1]) * t);
+        let in_base = Point3::new(arm.pan_axis[0] + r * pan.cos(), arm.pan_axis[1] + r * pan.sin(), z);
+        let local = shelf.frame.inverse_transform_point(&(base * in_base));
+        let inside = shelf.front - local.x;
+        if inside + above.max(beside) <= 0.0 {
+            continue;
         }
+        let between = local.z - below >= shelf.floor && local.z + above <= shelf.ceiling;
+        if !between || local.y.abs() + beside > shelf.half_width {
+            return None;
+        }
+        deepest = deepest.max(inside);
     }
     Some(deepest)
 }
