@@ -197,8 +197,9 @@ pub struct PickPlaceOracle {
     lift: Option<Vector3<f64>>,
     lifted: bool,
     lift_steps: usize,
-    /// At a fridge shelf (mobile): the planar arm's reach in, planned once the base has come and
-    /// turned to the object (`None` inside when no clear reach was found).
+    /// At a fridge shelf (mobile): the planar arm's reach in, planned at each step until the base
+    /// stands at its entry; `Some(None)` once the base has come to the fridge without one (it
+    /// reaches in by inverse kinematics then).
     reach_in: Option<Option<ReachPlan>>,
     /// The planar arm has been posed at the entry: the base carries it in.
     posed: bool,
@@ -391,7 +392,7 @@ impl PickPlaceOracle {
             // would chase a posture that its own motion moves (the cost counts its steps).
             let aim = self.shelf_aim(object);
             let at_entry = self.reach_in.clone().flatten().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
-            if !self.posed && !at_entry {
+            if !self.posed && !at_entry && !matches!(self.reach_in, Some(None)) {
                 self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
             }
             if let Some(Some(plan)) = self.reach_in.clone() {
@@ -532,8 +533,8 @@ impl PickPlaceOracle {
         let near = |now: &[f64], within: f64| now.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < within);
         self.posed |= outside && near(&targets, 1e-3) && near(&q, POSED);
         if !self.posed {
-            // Back up to the entry first, then pose the arm there, turning to the aim: an arm
-            // posed closer in, or turned with the base, would meet the fridge's front.
+            // Back up to the entry (once facing the aim), then pose the arm there: an arm posed
+            // closer in would meet the fridge's front.
             if outside {
                 action = toward_pose_targets(s, &plan.posture);
             }
