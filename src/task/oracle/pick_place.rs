@@ -340,22 +340,23 @@ impl PickPlaceOracle {
         Some(action)
     }
 
-    /// Takes the planar arm out: lifted to `raised` (its PD targets at the plan's lifted posture
-    /// and the hand halfway up), then the base backing out at full speed, the arm meanwhile
-    /// folding toward its rest position wherever its next posture at the base's next pose is
-    /// checked clear.
+    /// Takes the planar arm out: lifted to `raised` (the plan's posture solved again for the hand
+    /// there, the base standing where the grasp stopped it; on until the hand is halfway up),
+    /// then the base backing out at full speed, the arm meanwhile folding toward its rest position
+    /// wherever its next posture at the base's next pose is checked clear.
     fn leave_planar(&mut self, s: &EnvState, plan: &ReachPlan, raised: Vector3<f64>) -> [f32; ACTION_DIM] {
         let targets = s.robot.arm_targets(s.data());
+        let mut action = [0.0f32; ACTION_DIM];
+        let (Ok(base), Some(arm)) = (s.robot.base_pose(s.data()), PlanarArm::measure(s)) else { return action };
         if !self.lifted {
-            let at_lifted = targets.iter().zip(&plan.lifted).all(|(a, b)| (a - b).abs() < 1e-3);
-            if !(at_lifted && s.ee_position().z >= raised.z - SHELF_LIFT / 2.0) && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
-                return toward_pose_targets(s, &plan.lifted);
+            let lifted = base.to_isometry().inverse_transform_point(&nalgebra::Point3::from(raised)).coords;
+            let lifted = arm.posture_for(Vector3::new(lifted.x, lifted.y, raised.z), plan.pitch, plan.elbow_up).filter(|p| reach_in::is_clear(&arm, &plan.space, base, p));
+            if let Some(lifted) = lifted.filter(|_| s.ee_position().z < raised.z - SHELF_LIFT / 2.0 && self.leave_steps <= MAX_LEAVE_STEPS / 4) {
+                return toward_pose_targets(s, &lifted);
             }
             self.lifted = true;
         }
-        let mut action = [0.0f32; ACTION_DIM];
         action[0] = -1.0;
-        let (Ok(base), Some(arm)) = (s.robot.base_pose(s.data()), PlanarArm::measure(s)) else { return action };
         let next_base = crate::robot::move_base(base, -self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).pose;
         if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
             let fold = toward_pose_targets(s, &rest);

@@ -111,15 +111,19 @@ impl PlanarArm {
     /// reach in, rest is a position of the end-effector, and the rest pose's wrist lies a
     /// second's turn away.
     pub fn nearest_posture(&self, ee: Vector3<f64>, from: &[f64]) -> Option<[f64; 7]> {
-        let (u, v) = (ee.x - self.pan_axis[0], ee.y - self.pan_axis[1]);
-        let pan = v.atan2(u);
         let travel = |q: &[f64; 7]| q.iter().zip(from).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         (0..=44)
             .map(|i| -0.2 + 0.05 * f64::from(i))
-            .flat_map(|pitch| [true, false].map(|up| self.solve([u.hypot(v), ee.z], pitch, up)))
+            .flat_map(|pitch| [true, false].map(|up| self.posture_for(ee, pitch, up)))
             .flatten()
-            .map(|q| PlanarArm::posture(pan, q))
             .min_by(|a, b| travel(a).total_cmp(&travel(b)))
+    }
+
+    /// The planar posture that puts the end-effector at `ee` (in the base frame, heights from
+    /// the floor) with the hand pitched `pitch` down and the elbow as `elbow_up` says.
+    pub fn posture_for(&self, ee: Vector3<f64>, pitch: f64, elbow_up: bool) -> Option<[f64; 7]> {
+        let (u, v) = (ee.x - self.pan_axis[0], ee.y - self.pan_axis[1]);
+        self.solve([u.hypot(v), ee.z], pitch, elbow_up).map(|q| PlanarArm::posture(v.atan2(u), q))
     }
 
     /// The full arm posture (pan, lift, roll, elbow, roll, wrist, roll) with the rolls at zero.
@@ -141,13 +145,11 @@ pub struct ShelfSpace {
     pub held_reach: f64,
 }
 
-/// How to reach the aim: the arm's posture, the posture with the hand lifted (to take it out
-/// clear of the shelf), and the base's distance from the aim (in the plane, along its heading)
-/// where the posed arm reaches it and where the whole arm is still outside.
+/// How to reach the aim: the arm's posture, and the base's distance from the aim (in the plane,
+/// along its heading) where the posed arm reaches it and where the whole arm is still outside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReachPlan {
     pub posture: [f64; 7],
-    pub lifted: [f64; 7],
     pub stance: f64,
     pub entry: f64,
     /// The hand's pitch (rad, down) and whether the elbow is above the shoulder-wrist line.
@@ -192,13 +194,13 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 let Some(q) = arm.solve([u.hypot(v), aim.z], pitch, elbow_up) else { continue };
                 let Some(raised) = arm.solve([u.hypot(v), aim.z + lift], pitch, elbow_up) else { continue };
                 let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, pan, q), depth_inside(arm, shelf, pose, pan, raised)) else { continue };
-                let (posture, lifted) = (PlanarArm::posture(pan, q), PlanarArm::posture(pan, raised));
+                let posture = PlanarArm::posture(pan, q);
                 let entry = stance + inside + FRONT_MARGIN;
                 let steps_from = |q: &[f64]| posture.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / ARM_SCALE;
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
                 let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                    best = Some((ReachPlan { posture, lifted, stance, entry, pitch, elbow_up, space: shelf.clone() }, cost));
+                    best = Some((ReachPlan { posture, stance, entry, pitch, elbow_up, space: shelf.clone() }, cost));
                 }
             }
         }
