@@ -215,6 +215,37 @@ fn the_pick_oracle_succeeds_and_the_success_check_fires() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_reaches_objects_deep_in_the_shelf() {
+    use m3::task::oracle::Oracle;
+    use nalgebra::Point3;
+    // Of the first 11 starts, those whose object stands more than 8 cm behind the shelf's middle
+    // (8 of them). Reaching in with the damped least squares, the oracle picked none of these
+    // (2026-12-15); with the planar arm, 7 (BENCHMARKS.md, "Skill oracles").
+    let config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
+    let mut env = RearrangeEnv::new(config.clone()).unwrap();
+    let (mut deep, mut picked) = (0, 0);
+    for seed in 0..11 {
+        env.reset(Some(seed)).unwrap();
+        let s = env.state().unwrap();
+        let fridge = s.apartment.container_of(&s.work_receptacle).expect("the target stands in the fridge").furniture_frame;
+        if fridge.inverse_transform_point(&Point3::from(s.target_position())).x >= -0.075 {
+            continue;
+        }
+        deep += 1;
+        let mut oracle = Oracle::for_config(&config);
+        loop {
+            let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
+            if result.terminated || result.truncated {
+                picked += usize::from(result.info.success);
+                break;
+            }
+        }
+    }
+    assert_eq!(deep, 8, "the episodes' deep starts");
+    assert!(picked >= 5, "the oracle picked {picked} of the {deep} deep objects");
+}
+
+#[test]
 fn the_end_effector_starts_near_rest_with_clipped_noise() {
     let mut env = state_env(200);
     let mut offsets = Vec::new();
