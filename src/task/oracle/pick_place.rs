@@ -68,6 +68,10 @@ const MAX_OBLIQUE: f64 = 0.5;
 const POSED: f64 = 0.1;
 /// How far (m) short of its planned stance the base may stop driving in.
 const AT_STANCE: f64 = 0.005;
+/// The tucked arm on the way to a fridge shelf: the end-effector here (base frame, m) and the
+/// hand's pitch (rad, down).
+const TUCK: [f64; 3] = [0.46, 0.0, 0.64];
+const TUCK_PITCH: f64 = 1.9;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
 /// of an open drawer's walls.
 const SHOULDER_REACH: f64 = 0.2;
@@ -417,12 +421,12 @@ impl PickPlaceOracle {
                 }
                 None => self.drive(s, base, object, &mut action),
             }
-            return action;
+            return tucked_at_shelf(s, action);
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
         if self.mobile() && !self.hovered && facing.abs() > FACING {
             action[1] = (facing * 2.0).clamp(-1.0, 1.0) as f32;
-            return action;
+            return tucked_at_shelf(s, action);
         }
         if let Some(shelf) = Shelf::of(s) {
             return self.work_at_shelf(s, &shelf, base, object);
@@ -614,6 +618,20 @@ impl PickPlaceOracle {
             action[1] = angular as f32;
         }
     }
+}
+
+/// `base_action` (its base part) with, on the way to a fridge shelf, the arm tucked: the planar
+/// posture with the end-effector [`TUCK`] in the base frame, the hand pointing [`TUCK_PITCH`]
+/// down. The rest pose holds the forearm level at the top shelf's height (1.27 m), where a turn
+/// beside the fridge sweeps it into the shelf's front edge; tucked, the arm's highest point is
+/// the elbow at 1.2 m, it reaches no farther ahead, and its wrist has turned half the way to a
+/// reach in.
+fn tucked_at_shelf(s: &EnvState, mut base_action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+    let tuck = Shelf::of(s).and_then(|_| PlanarArm::measure(s)).and_then(|arm| arm.posture_for(Vector3::from(TUCK), TUCK_PITCH, true));
+    if let Some(tuck) = tuck {
+        base_action[2..9].copy_from_slice(&toward_pose_targets(s, &tuck)[2..9]);
+    }
+    base_action
 }
 
 /// The grid to plan the base's way on at an open drawer: the environment's, with the drawer in
