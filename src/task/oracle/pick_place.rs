@@ -15,7 +15,7 @@
 //! poses there (the rolls at zero, the hand pitched level or a little down), the base drives it
 //! in level, the gripper grasps or releases, the hand lifts 3 cm and the base backs it out, the
 //! arm folding toward the rest position wherever that stays clear. Until then the base heads
-//! for a stance 0.8–1.0 m off the front, across from the object. The stationary variants line
+//! for a stance 0.8–1.0 m off the front, across from the object, the arm tucked. The stationary variants line
 //! the hand up 10 cm outside the front, pointing in and 0.5 rad down, and go straight in by
 //! inverse kinematics; they grasp within 10 cm (going on would push the object along the
 //! shelf) and leave the same way.
