@@ -105,6 +105,7 @@ const FACING: f64 = 0.15;
 const CLOSE_ENOUGH: f64 = 0.04;
 
 /// The fridge whose shelf the skill works at, in its frame (+x out of its front).
+#[derive(Debug, Clone)]
 struct Shelf {
     frame: nalgebra::Isometry3<f64>,
 }
@@ -207,6 +208,8 @@ pub struct PickPlaceOracle {
     reach_in: Option<Option<ReachPlan>>,
     /// The planar arm has been posed at the entry: the base carries it in.
     posed: bool,
+    /// The fridge shelf the work was at, as of the last step before the grasp or release.
+    worked_shelf: Option<Shelf>,
     /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
     leave_steps: usize,
     left_shelf: bool,
@@ -234,6 +237,7 @@ impl PickPlaceOracle {
             lift_steps: 0,
             reach_in: None,
             posed: false,
+            worked_shelf: None,
             leave_steps: 0,
             left_shelf: false,
             back_steps: 0,
@@ -262,7 +266,9 @@ impl PickPlaceOracle {
         let action = [0.0f32; ACTION_DIM];
         let data = s.data();
         if !self.left_shelf {
-            match Shelf::of(s) {
+            // The shelf the hand works at, even once the work has moved on: the monolithic
+            // baseline's goal moves to the target's s* as soon as it is held.
+            match self.worked_shelf.clone() {
                 Some(shelf) => {
                     if let Some(action) = self.leave_shelf(s, &shelf) {
                         return action;
@@ -390,8 +396,9 @@ impl PickPlaceOracle {
             self.stalls = 0;
         }
         self.stranded |= self.stalls >= 2 * MAX_STALLS;
+        self.worked_shelf = Shelf::of(s);
         // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
-        if let Some(shelf) = Shelf::of(s).filter(|_| self.mobile()) {
+        if let Some(shelf) = self.worked_shelf.clone().filter(|_| self.mobile()) {
             // Planned again at every step until the base stands at the entry (turning and
             // backing up moved it off the line it planned on); kept from there, or the arm
             // would chase a posture that its own motion moves (the cost counts its steps).
