@@ -276,7 +276,7 @@ impl PickPlaceOracle {
                     // Out of the fridge: no lift. The planar arm came out all clear: it backs
                     // away no farther.
                     (self.lift, self.lifted) = (Some(s.ee_position()), true);
-                    if self.reach_in.as_ref().is_some_and(|p| p.is_some()) {
+                    if self.planar().is_some() {
                         self.back_steps = MAX_BACK_STEPS;
                     }
                 }
@@ -306,7 +306,7 @@ impl PickPlaceOracle {
         }
         // The planar arm goes straight to the planar posture nearest it that has the
         // end-effector at rest.
-        if self.reach_in.as_ref().is_some_and(|p| p.is_some()) {
+        if self.planar().is_some() {
             let rest = PlanarArm::measure(s).and_then(|arm| arm.nearest_posture(s.rest_in_base, &s.robot.arm_targets(data)));
             if let Some(rest) = rest {
                 return toward_pose_targets(s, &rest);
@@ -336,7 +336,7 @@ impl PickPlaceOracle {
             self.left_shelf = true;
             return None;
         }
-        if let Some(plan) = self.reach_in.clone().flatten() {
+        if let Some(plan) = self.planar().cloned() {
             return Some(self.leave_planar(s, &plan, raised));
         }
         if !self.lifted && (raised - ee).norm() > 0.01 && self.leave_steps <= MAX_LEAVE_STEPS / 4 {
@@ -403,12 +403,12 @@ impl PickPlaceOracle {
             // backing up moved it off the line it planned on); kept from there, or the arm
             // would chase a posture that its own motion moves (the cost counts its steps).
             let aim = self.shelf_aim(object);
-            let at_entry = self.reach_in.clone().flatten().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
+            let at_entry = self.planar().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
             if !self.posed && !at_entry && !matches!(self.reach_in, Some(None)) {
                 self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
             }
-            if let Some(Some(plan)) = self.reach_in.clone() {
-                return self.reach_planar(s, &plan, base, self.shelf_aim(object));
+            if let Some(plan) = self.planar().cloned() {
+                return self.reach_planar(s, &plan, base, aim);
             }
         }
         // Once the hand is on its way in, the base stays (or carries it in).
@@ -475,7 +475,7 @@ impl PickPlaceOracle {
         if self.mobile() && self.reach_in.is_none() {
             // Come to the fridge without a planar reach: the last try, else reach as below.
             self.reach_in = Some(self.plan_reach_in(s, shelf, base, object));
-            if let Some(Some(plan)) = self.reach_in.clone() {
+            if let Some(plan) = self.planar().cloned() {
                 return self.reach_planar(s, &plan, base, aim);
             }
         }
@@ -502,6 +502,11 @@ impl PickPlaceOracle {
         action
     }
 
+    /// The planar arm's reach, where the skill reaches in with it.
+    fn planar(&self) -> Option<&ReachPlan> {
+        self.reach_in.as_ref().and_then(Option::as_ref)
+    }
+
     /// Where the end-effector goes at a shelf: above the object's (or goal's) centre.
     fn shelf_aim(&self, object: Vector3<f64>) -> Vector3<f64> {
         let above = if self.task == OracleTask::Pick { SHELF_ABOVE } else { PLACE_ABOVE };
@@ -517,7 +522,7 @@ impl PickPlaceOracle {
             return None;
         }
         let arm = PlanarArm::measure(s)?;
-        let keep = self.reach_in.clone().flatten().map(|p| (p.pitch, p.elbow_up));
+        let keep = self.planar().map(|p| (p.pitch, p.elbow_up));
         reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, keep)
     }
 

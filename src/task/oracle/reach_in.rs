@@ -111,19 +111,24 @@ impl PlanarArm {
     /// reach in, rest is a position of the end-effector, and the rest pose's wrist lies a
     /// second's turn away.
     pub fn nearest_posture(&self, ee: Vector3<f64>, from: &[f64]) -> Option<[f64; 7]> {
-        let travel = |q: &[f64; 7]| q.iter().zip(from).fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         (0..=44)
             .map(|i| -0.2 + 0.05 * f64::from(i))
             .flat_map(|pitch| [true, false].map(|up| self.posture_for(ee, pitch, up)))
             .flatten()
-            .min_by(|a, b| travel(a).total_cmp(&travel(b)))
+            .min_by(|a, b| largest_turn(a, from).total_cmp(&largest_turn(b, from)))
     }
 
     /// The planar posture that puts the end-effector at `ee` (in the base frame, heights from
-    /// the floor) with the hand pitched `pitch` down and the elbow as `elbow_up` says.
+    /// the floor) with the hand pitched `pitch` down and the elbow as `elbow_up` says; `None` out
+    /// of reach or past a limit.
     pub fn posture_for(&self, ee: Vector3<f64>, pitch: f64, elbow_up: bool) -> Option<[f64; 7]> {
         let (u, v) = (ee.x - self.pan_axis[0], ee.y - self.pan_axis[1]);
-        self.solve([u.hypot(v), ee.z], pitch, elbow_up).map(|q| PlanarArm::posture(v.atan2(u), q))
+        let pan = v.atan2(u);
+        let (lo, hi) = self.limits[0];
+        if !(lo..=hi).contains(&pan) {
+            return None;
+        }
+        self.solve([u.hypot(v), ee.z], pitch, elbow_up).map(|q| PlanarArm::posture(pan, q))
     }
 
     /// The full arm posture (pan, lift, roll, elbow, roll, wrist, roll) with the rolls at zero.
@@ -181,22 +186,18 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
     let mut best: Option<(ReachPlan, f64)> = None;
     for &stance in &stances {
         let pose = BasePose::new(aim.x - stance * cos, aim.y - stance * sin, heading);
-        let (u, v) = (stance - arm.pan_axis[0], -arm.pan_axis[1]);
-        let pan = v.atan2(u);
-        if !(arm.limits[0].0..=arm.limits[0].1).contains(&pan) {
-            continue;
-        }
+        // The aim straight ahead of the base, in its frame.
+        let ahead = |height: f64| Vector3::new(stance, 0.0, height);
         for &pitch in &PITCHES {
             for elbow_up in [true, false] {
                 if keep.is_some_and(|k| k != (pitch, elbow_up)) {
                     continue;
                 }
-                let Some(q) = arm.solve([u.hypot(v), aim.z], pitch, elbow_up) else { continue };
-                let Some(raised) = arm.solve([u.hypot(v), aim.z + lift], pitch, elbow_up) else { continue };
-                let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, pan, q), depth_inside(arm, shelf, pose, pan, raised)) else { continue };
-                let posture = PlanarArm::posture(pan, q);
+                let Some(posture) = arm.posture_for(ahead(aim.z), pitch, elbow_up) else { continue };
+                let Some(raised) = arm.posture_for(ahead(aim.z + lift), pitch, elbow_up) else { continue };
+                let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, &posture), depth_inside(arm, shelf, pose, &raised)) else { continue };
                 let entry = stance + inside + FRONT_MARGIN;
-                let steps_from = |q: &[f64]| posture.iter().zip(q).fold(0.0f64, |m, (a, b)| m.max((a - b).abs())) / ARM_SCALE;
+                let steps_from = |q: &[f64]| largest_turn(&posture, q) / ARM_SCALE;
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
                 let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
@@ -211,20 +212,26 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
 /// Whether the planar `posture` (its rolls at zero) keeps every part of the arm inside the
 /// fridge clear, the base at `pose`.
 pub fn is_clear(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> bool {
-    depth_inside(arm, shelf, pose, posture[PAN], [posture[LIFT], posture[ELBOW], posture[WRIST]]).is_some()
+    depth_inside(arm, shelf, pose, posture).is_some()
+}
+
+/// The most any joint turns (rad) between two postures.
+fn largest_turn(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
 }
 
 /// How far (m) the posed arm reaches in past the fridge's front for a base at `pose`, `None`
 /// when some part of it inside would come within its clearance of the shelf, of what is above
 /// or of a side wall.
-fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, pan: f64, q: [f64; 3]) -> Option<f64> {
-    let points = arm.points(q);
+fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> Option<f64> {
+    let pan = posture[PAN];
+    let points = arm.points([posture[LIFT], posture[ELBOW], posture[WRIST]]);
     let base = pose.to_isometry();
     let mut deepest = 0.0f64;
     // The links and the hand to its fingertips (sampled every 2 cm), each kept its clearance off
     // everything; the object at the end-effector, which stands on the shelf at the aim, kept
-    // its reach off what is above (turned with the hand, a box's corner rises) and the hand's
-    // clearance off the walls.
+    // its reach off what is above (turned with the hand, a box's corner rises) and off the
+    // side walls.
     let wrist = WRIST_LENGTH / arm.links[2];
     let parts = [(0, LINK_CLEARANCE, 0.0, 1.0), (1, LINK_CLEARANCE, 0.0, 1.0), (2, LINK_CLEARANCE, 0.0, wrist), (2, HAND_CLEARANCE, wrist, 1.0 - PAST_FINGERTIPS / arm.links[2])];
     let samples_of = |&(i, clearance, from, to): &(usize, f64, f64, f64)| {
