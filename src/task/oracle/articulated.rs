@@ -4,19 +4,21 @@
 //! end-effector 10 cm in front of the handle with inverse kinematics, the gripper level and
 //! pointing at the drawer, grasp, pull (push) it along the drawer's axis 2 cm per step by backing
 //! (driving) the base, or with the arm alone when the base may not move, release at the goal,
-//! draw the hand back out and return to the rest pose.
+//! draw the hand back out and return to the rest pose (the joints' PD targets straight to it, the
+//! quickest way there for joints that each move at most 0.025 rad a step).
 //!
 //! Fridge: stand where the arm can sweep the door's first 0.3 rad (planned for the shortest
 //! drive and turn there), bring the hand past the door's free edge (coming at it from farther
 //! out, so that it never reaches through the door) and take the handle, then sweep the door
-//! around the hinge 0.04 rad per step, the base carrying the hand's motion along its heading
+//! around the hinge 0.04 rad per step at the distance from the hinge where the hand took it
+//! (the grasp holds the handle where it was), the base carrying the hand's motion along its heading
 //! and turning to face it while the arm aims from where the base takes it; draw the hand off
 //! the edge, let go, and return to rest. Where no cell has that much in reach, the stance lies
 //! on a circle around the hinge.
 
 use nalgebra::{Isometry3, Point3, Vector3};
 
-use super::{StancePlan, carried_by_base, drive_straight, plan_straight_approach, reach, reach_pointing, toward_rest_pose, turn_toward};
+use super::{StancePlan, carried_by_base, drive_straight, plan_straight_approach, reach, reach_pointing, toward_pose_targets, turn_toward};
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
 use crate::task::action::ACTION_DIM;
@@ -52,9 +54,11 @@ const FRIDGE_CLOSE_ANGLES: (f64, f64) = (-1.17, 0.8);
 /// Close fridge mobile 59%, against 89% with 0.3, 85% with 0.15 and 81% with 0.5.)
 const STANCE_SWEEP: f64 = 0.3;
 /// Sweeping the door (mobile), the base keeps the hand this far ahead of it (m), closing
-/// this fraction of the difference per step.
+/// this fraction of the difference per step, at most this much (m) per step: faster, and the
+/// arm, which must take the base's motion back, falls behind the handle until it slips.
 const DOOR_HAND_AHEAD: f64 = 0.7;
 const DOOR_HAND_GAIN: f64 = 0.2;
+const DOOR_HAND_CATCH_UP: f64 = 0.015;
 /// The hand sweeps the door this much per step (rad).
 const FRIDGE_STEP: f64 = 0.04;
 /// Grasp once the hand is this close to its aim (m).
@@ -85,9 +89,10 @@ const FRIDGE_APPROACH_OUT: f64 = 0.12;
 /// (the handle may be 0.2 m away before it slips; the grasp holds it 0.1 m away).
 const FRIDGE_CLEAR_STEP: f64 = 0.02;
 const FRIDGE_CLEAR_STEPS: usize = 3;
-/// Draw the hand back this far after releasing, for at most so many steps.
-const RETRACT: f64 = 0.12;
-const MAX_RETRACT_STEPS: usize = 12;
+/// Draw the hand back this far after releasing, for at most so many steps (twice that,
+/// Close fridge mobile made 93% against 96%: the fold to rest starts later and from farther out).
+const RETRACT: f64 = 0.06;
+const MAX_RETRACT_STEPS: usize = 6;
 /// Mobile: the base backs away from the work this many steps after the release (the drawer's
 /// speed), so that the arm folds to rest clear of it: at the fridge the elbow rises past the
 /// door's face on the way to rest and, from where the sweep ends, knocks a closed door open.
@@ -128,6 +133,9 @@ pub struct ArticulatedOracle {
     clear_steps: usize,
     /// The hand has been at the approach point beyond the door's edge.
     at_approach_point: bool,
+    /// The hand's distance from the hinge (in the plane) when it took the door: the sweep keeps
+    /// it, the grasp holding the handle where it took it.
+    sweep_radius: Option<f64>,
 }
 
 impl ArticulatedOracle {
@@ -149,6 +157,7 @@ impl ArticulatedOracle {
             back_off_steps: 0,
             clear_steps: 0,
             at_approach_point: false,
+            sweep_radius: None,
         }
     }
 
@@ -159,6 +168,7 @@ impl ArticulatedOracle {
         if self.phase == Phase::Move && !s.holding_work_handle() {
             // The grasp was lost (it cannot be, short of a failure that ends the episode).
             self.phase = Phase::Reach;
+            self.sweep_radius = None;
         }
         let grip = self.grip_point(s);
         match self.phase {
@@ -264,7 +274,7 @@ impl ArticulatedOracle {
                 action
             }
             Phase::Rest => {
-                let mut action = toward_rest_pose(s);
+                let mut action = toward_pose_targets(s, s.robot.rest_pose());
                 action[0] = self.back_off();
                 action
             }
@@ -447,14 +457,14 @@ impl ArticulatedOracle {
     }
 
     /// Sweep the held door around its hinge (mobile: the base helping).
-    fn move_door(&self, s: &EnvState, base: BasePose, frame: Isometry3<f64>) -> [f32; ACTION_DIM] {
+    fn move_door(&mut self, s: &EnvState, base: BasePose, frame: Isometry3<f64>) -> [f32; ACTION_DIM] {
         let hinge = frame * self.hinge_local(s);
         let ee = s.ee_position();
         let radial = Vector3::new(ee.x - hinge.x, ee.y - hinge.y, 0.0);
         let angle = radial.y.atan2(radial.x);
         let direction = if self.skill.opens() { 1.0 } else { -1.0 };
         let next = angle + direction * FRIDGE_STEP;
-        let radius = FRIDGE_GRIP[0].hypot(FRIDGE_GRIP[1]);
+        let radius = *self.sweep_radius.get_or_insert(radial.norm());
         let target = Vector3::new(hinge.x + radius * next.cos(), hinge.y + radius * next.sin(), hinge.z + FRIDGE_GRIP[2]);
         if !self.mobile {
             return reach(s, target - ee).unwrap_or([0.0; ACTION_DIM]);
@@ -464,7 +474,7 @@ impl ArticulatedOracle {
         // rest, aiming from where the base carries it.
         let heading = Vector3::new(base.yaw.cos(), base.yaw.sin(), 0.0);
         let ahead = (ee - Vector3::new(base.x, base.y, ee.z)).dot(&heading);
-        let forward = (target - ee).dot(&heading) + DOOR_HAND_GAIN * (ahead - DOOR_HAND_AHEAD);
+        let forward = (target - ee).dot(&heading) + (DOOR_HAND_GAIN * (ahead - DOOR_HAND_AHEAD)).clamp(-DOOR_HAND_CATCH_UP, DOOR_HAND_CATCH_UP);
         let linear = (forward / super::DRIVE_PER_STEP).clamp(-1.0, 1.0) as f32;
         let facing = (target.y - base.y).atan2(target.x - base.x);
         let turn = (0.5 * turn_toward(base, facing)) as f32;
