@@ -210,6 +210,92 @@ const REVERSE_BEYOND: f64 = 2.4;
 const DRIVE_PER_STEP: f64 = 0.05;
 const TURN_PER_STEP: f64 = 0.05;
 
+/// The fridge door's leaf in its body's frame, in the plane (m): its slab and its handle
+/// (`scene/furniture.rs`).
+const DOOR_LEAF: [[f64; 2]; 2] = [[0.0, -0.8], [0.07, 0.0]];
+/// The arm's links count this thick (m) around the line through their joints.
+const LINK_RADIUS: f64 = 0.06;
+/// A base command may not bring the arm closer than this (m) to the door's leaf.
+const DOOR_MARGIN: f64 = 0.04;
+/// Turning the other way round to keep the arm off the door, the base keeps at it this many
+/// steps (else the next step's command turns it straight back).
+const DETOUR_STEPS: usize = 20;
+
+/// How close (m, in the plane) the arm comes to the work's door leaf with the base at `pose`
+/// and the arm as it is in the base's frame now; `None` when the work has no door.
+fn arm_to_door(s: &EnvState, pose: BasePose) -> Option<f64> {
+    let door = s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok())?;
+    let now = s.robot.base_pose(s.data()).ok()?;
+    let moved = door.inverse() * pose.to_isometry() * now.to_isometry().inverse();
+    let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
+    joints.push(s.ee_position());
+    let local: Vec<nalgebra::Point3<f64>> = joints.iter().map(|p| moved * nalgebra::Point3::from(*p)).collect();
+    let to_leaf = |p: nalgebra::Point3<f64>| {
+        let dx = (DOOR_LEAF[0][0] - p.x).max(p.x - DOOR_LEAF[1][0]).max(0.0);
+        let dy = (DOOR_LEAF[0][1] - p.y).max(p.y - DOOR_LEAF[1][1]).max(0.0);
+        dx.hypot(dy)
+    };
+    // Along each link, every 2 cm.
+    let nearest = local
+        .windows(2)
+        .flat_map(|link| {
+            let samples = ((link[1] - link[0]).norm() / 0.02).ceil().max(1.0) as usize;
+            (0..=samples).map(move |i| link[0] + (link[1] - link[0]) * (i as f64 / samples as f64))
+        })
+        .map(to_leaf)
+        .fold(f64::INFINITY, f64::min);
+    Some(nearest - LINK_RADIUS)
+}
+
+/// Keeps the arm off the work's door leaf while the base moves. A base command is a teleport:
+/// an arm link it moves into the leaf meets it with thousands of newtons at once, where the
+/// arm's own motion, driven through its PD loop, only presses. A command that would bring the
+/// arm within [`DOOR_MARGIN`] of the leaf, and closer than it is, becomes its turn alone, its
+/// drive alone, a backing up, or else a turn the other way round, kept for [`DETOUR_STEPS`].
+#[derive(Debug, Clone, Default)]
+struct DoorGuard {
+    /// The turn the other way round and the steps left of it.
+    detour: Option<(f32, usize)>,
+}
+
+impl DoorGuard {
+    fn apply(&mut self, s: &EnvState, base_scale: f64, mut action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
+        let Ok(base) = s.robot.base_pose(s.data()) else { return action };
+        let Some(now) = arm_to_door(s, base) else { return action };
+        let safe = |linear: f32, angular: f32| {
+            let scale = |c: f32| f64::from(c) * base_scale;
+            let next = crate::robot::move_base(base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid).pose;
+            arm_to_door(s, next).is_none_or(|d| d >= DOOR_MARGIN || d >= now)
+        };
+        let (linear, angular) = (action[0], action[1]);
+        let mut command = |linear: f32, angular: f32| {
+            action[0] = linear;
+            action[1] = angular;
+            action
+        };
+        if let Some((turn, left)) = self.detour.take() {
+            if left > 0 && safe(0.0, turn) {
+                self.detour = Some((turn, left - 1));
+                return command(0.0, turn);
+            }
+        }
+        if safe(linear, angular) {
+            return command(linear, angular);
+        }
+        for (l, a) in [(0.0, angular), (linear, 0.0), (-0.5, 0.0)] {
+            if (l, a) != (0.0, 0.0) && safe(l, a) {
+                return command(l, a);
+            }
+        }
+        let other_way = if angular >= 0.0 { -1.0 } else { 1.0 };
+        if safe(0.0, other_way) {
+            self.detour = Some((other_way, DETOUR_STEPS));
+            return command(0.0, other_way);
+        }
+        command(0.0, 0.0)
+    }
+}
+
 /// Where the base goes before the arm works, and how.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct StancePlan {

@@ -23,7 +23,7 @@
 use nalgebra::Vector3;
 
 use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
+use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, DoorGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -220,6 +220,8 @@ pub struct PickPlaceOracle {
     planning: Option<NavGrid>,
     /// The base's speed scale (0 for the stationary variant: the base must stay).
     base_scale: f64,
+    /// At a fridge shelf (mobile): the base's commands keep the arm off the door.
+    door_guard: DoorGuard,
 }
 
 impl PickPlaceOracle {
@@ -244,6 +246,7 @@ impl PickPlaceOracle {
             carry_steps: 0,
             planning: None,
             base_scale,
+            door_guard: DoorGuard::default(),
         }
     }
 
@@ -257,7 +260,8 @@ impl PickPlaceOracle {
             OracleTask::Pick => s.holding_target(),
             OracleTask::Place => s.grasp.held().is_none(),
         };
-        if done_with_object { self.return_to_rest(s) } else { self.work(s) }
+        let action = if done_with_object { self.return_to_rest(s) } else { self.work(s) };
+        if self.mobile() && self.worked_shelf.is_some() { self.door_guard.apply(s, self.base_scale, action) } else { action }
     }
 
     /// Lift (the held object, or the emptied gripper) clear of the furniture (out of the
