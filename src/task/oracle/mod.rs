@@ -215,57 +215,77 @@ const TURN_PER_STEP: f64 = 0.05;
 const DOOR_LEAF: [[f64; 2]; 2] = [[0.0, -0.8], [0.07, 0.0]];
 /// The arm's links count this thick (m) around the line through their joints.
 const LINK_RADIUS: f64 = 0.06;
-/// A base command may not bring the arm closer than this (m) to the door's leaf.
-const DOOR_MARGIN: f64 = 0.04;
+/// A base command may not bring the arm closer than this (m) to the door's leaf or a wall.
+const ARM_MARGIN: f64 = 0.04;
 /// Turning the other way round to keep the arm off the door, the base keeps at it this many
 /// steps (else the next step's command turns it straight back).
 const DETOUR_STEPS: usize = 20;
 
-/// How close (m, in the plane) the arm comes to the work's door leaf with the base at `pose`
-/// and the arm as it is in the base's frame now; `None` when the work has no door.
-fn arm_to_door(s: &EnvState, pose: BasePose) -> Option<f64> {
-    let door = s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok())?;
-    let now = s.robot.base_pose(s.data()).ok()?;
-    let moved = door.inverse() * pose.to_isometry() * now.to_isometry().inverse();
-    let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
-    joints.push(s.ee_position());
-    let local: Vec<nalgebra::Point3<f64>> = joints.iter().map(|p| moved * nalgebra::Point3::from(*p)).collect();
+/// The pose of the work's door (its leaf's frame); `None` when the work has no door.
+fn work_door(s: &EnvState) -> Option<nalgebra::Isometry3<f64>> {
+    s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok())
+}
+
+/// How close (m, in the plane) the polyline through `points` (world frame) comes to the door
+/// leaf, with the door at `door`.
+fn polyline_to_leaf(door: &nalgebra::Isometry3<f64>, points: &[nalgebra::Point3<f64>]) -> f64 {
     let to_leaf = |p: nalgebra::Point3<f64>| {
+        let p = door.inverse_transform_point(&p);
         let dx = (DOOR_LEAF[0][0] - p.x).max(p.x - DOOR_LEAF[1][0]).max(0.0);
         let dy = (DOOR_LEAF[0][1] - p.y).max(p.y - DOOR_LEAF[1][1]).max(0.0);
         dx.hypot(dy)
     };
-    // Along each link, every 2 cm.
-    let nearest = local
-        .windows(2)
-        .flat_map(|link| {
-            let samples = ((link[1] - link[0]).norm() / 0.02).ceil().max(1.0) as usize;
-            (0..=samples).map(move |i| link[0] + (link[1] - link[0]) * (i as f64 / samples as f64))
-        })
-        .map(to_leaf)
-        .fold(f64::INFINITY, f64::min);
-    Some(nearest - LINK_RADIUS)
+    sampled(points).map(to_leaf).fold(f64::INFINITY, f64::min)
 }
 
-/// Keeps the arm off the work's door leaf while the base moves. A base command is a teleport:
-/// an arm link it moves into the leaf meets it with thousands of newtons at once, where the
-/// arm's own motion, driven through its PD loop, only presses. A command that would bring the
-/// arm within [`DOOR_MARGIN`] of the leaf, and closer than it is, becomes its turn alone, its
-/// drive alone, a backing up, or else a turn the other way round, kept for [`DETOUR_STEPS`].
+/// Points along the polyline through `points`, every 2 cm or closer.
+fn sampled(points: &[nalgebra::Point3<f64>]) -> impl Iterator<Item = nalgebra::Point3<f64>> + '_ {
+    points.windows(2).flat_map(|link| {
+        let samples = ((link[1] - link[0]).norm() / 0.02).ceil().max(1.0) as usize;
+        (0..=samples).map(move |i| link[0] + (link[1] - link[0]) * (i as f64 / samples as f64))
+    })
+}
+
+/// How close (m, in the plane) the arm comes to the work's door leaf or to a wall with the base
+/// at `pose` and the arm as it is in the base's frame now; `None` when the work has no door.
+fn arm_clearance(s: &EnvState, pose: BasePose) -> Option<f64> {
+    let door = work_door(s)?;
+    let now = s.robot.base_pose(s.data()).ok()?;
+    let moved = pose.to_isometry() * now.to_isometry().inverse();
+    let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
+    joints.push(s.ee_position());
+    let links: Vec<nalgebra::Point3<f64>> = joints.iter().map(|p| moved * nalgebra::Point3::from(*p)).collect();
+    let to_walls = sampled(&links).map(|p| s.apartment.walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
+    Some(polyline_to_leaf(&door, &links).min(to_walls.fold(f64::INFINITY, f64::min)) - LINK_RADIUS)
+}
+
+/// Whether an arm reaching straight from `from` to `to` (world frame) would pass within a
+/// link's thickness of the work's door leaf.
+fn line_meets_door(s: &EnvState, from: Vector3<f64>, to: Vector3<f64>) -> bool {
+    work_door(s).is_some_and(|door| polyline_to_leaf(&door, &[from.into(), to.into()]) < LINK_RADIUS)
+}
+
+/// Keeps the arm off the work's door leaf and off the walls while the base moves. A base
+/// command is a teleport: an arm link it moves into the leaf meets it with thousands of newtons
+/// at once, where the arm's own motion, driven through its PD loop, only presses. A command
+/// that would bring the arm within [`ARM_MARGIN`] of either, and closer than it is, becomes its
+/// turn alone, its drive alone, a backing up, or else a turn the other way round, kept for
+/// [`DETOUR_STEPS`].
 #[derive(Debug, Clone, Default)]
-struct DoorGuard {
+struct ArmGuard {
     /// The turn the other way round and the steps left of it.
     detour: Option<(f32, usize)>,
 }
 
-impl DoorGuard {
+impl ArmGuard {
     fn apply(&mut self, s: &EnvState, base_scale: f64, mut action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
         let Ok(base) = s.robot.base_pose(s.data()) else { return action };
-        let Some(now) = arm_to_door(s, base) else { return action };
+        let Some(now) = arm_clearance(s, base) else { return action };
+        // A command is safe if it keeps the arm clear and the grid lets the base move.
         let safe = |linear: f32, angular: f32| {
             let scale = |c: f32| f64::from(c) * base_scale;
-            let next = crate::robot::move_base(base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid).pose;
-            arm_to_door(s, next).is_none_or(|d| d >= DOOR_MARGIN || d >= now)
+            let next = crate::robot::move_base(base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid);
+            !next.blocked && arm_clearance(s, next.pose).is_none_or(|d| d >= ARM_MARGIN || d >= now)
         };
         let (linear, angular) = (action[0], action[1]);
         let mut command = |linear: f32, angular: f32| {
@@ -279,7 +299,7 @@ impl DoorGuard {
                 return command(0.0, turn);
             }
         }
-        if safe(linear, angular) {
+        if (linear, angular) == (0.0, 0.0) || safe(linear, angular) {
             return command(linear, angular);
         }
         for (l, a) in [(0.0, angular), (linear, 0.0), (-0.5, 0.0)] {

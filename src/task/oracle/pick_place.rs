@@ -23,7 +23,7 @@
 use nalgebra::Vector3;
 
 use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, DoorGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
+use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, ArmGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, line_meets_door, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -220,8 +220,8 @@ pub struct PickPlaceOracle {
     planning: Option<NavGrid>,
     /// The base's speed scale (0 for the stationary variant: the base must stay).
     base_scale: f64,
-    /// At a fridge shelf (mobile): the base's commands keep the arm off the door.
-    door_guard: DoorGuard,
+    /// At a fridge shelf (mobile): the base's commands keep the arm off the door and the walls.
+    arm_guard: ArmGuard,
 }
 
 impl PickPlaceOracle {
@@ -246,7 +246,7 @@ impl PickPlaceOracle {
             carry_steps: 0,
             planning: None,
             base_scale,
-            door_guard: DoorGuard::default(),
+            arm_guard: ArmGuard::default(),
         }
     }
 
@@ -261,7 +261,7 @@ impl PickPlaceOracle {
             OracleTask::Place => s.grasp.held().is_none(),
         };
         let action = if done_with_object { self.return_to_rest(s) } else { self.work(s) };
-        if self.mobile() && self.worked_shelf.is_some() { self.door_guard.apply(s, self.base_scale, action) } else { action }
+        if self.mobile() && self.worked_shelf.is_some() { self.arm_guard.apply(s, self.base_scale, action) } else { action }
     }
 
     /// Lift (the held object, or the emptied gripper) clear of the furniture (out of the
@@ -522,7 +522,8 @@ impl PickPlaceOracle {
     fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> Option<ReachPlan> {
         let aim = self.shelf_aim(object);
         let line = Vector3::new(aim.x - base.x, aim.y - base.y, 0.0);
-        if line.angle(&-shelf.out()) > MAX_OBLIQUE {
+        // Square enough to the front, and not through the door's leaf.
+        if line.angle(&-shelf.out()) > MAX_OBLIQUE || line_meets_door(s, Vector3::new(base.x, base.y, aim.z), aim) {
             return None;
         }
         let arm = PlanarArm::measure(s)?;
