@@ -246,6 +246,30 @@ fn the_fridge_pick_oracle_reaches_objects_deep_in_the_shelf() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
+    use m3::task::oracle::Oracle;
+    // Starts where the base stands beside the open door's leaf, the arm at rest alongside it:
+    // the oracle's first turn carried the arm into the leaf (10-12 kN within 3-8 steps) until
+    // base commands were checked against the arm (BENCHMARKS.md, "Skill oracles").
+    let config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
+    let mut env = RearrangeEnv::new(config.clone()).unwrap();
+    for seed in [11, 16, 37] {
+        env.reset(Some(seed)).unwrap();
+        let door = env.state().unwrap().work_joint().expect("the fridge door");
+        let mut oracle = Oracle::for_config(&config);
+        for _ in 0..40 {
+            let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
+            assert_ne!(result.info.failure.as_deref(), Some("accumulated collision force"), "start {seed}");
+            if result.terminated || result.truncated {
+                break;
+            }
+        }
+        let moved = (env.state().unwrap().work_joint().unwrap() - door).abs();
+        assert!(moved < 0.05, "start {seed}: the door turned {moved:.3} rad");
+    }
+}
+
+#[test]
 fn the_end_effector_starts_near_rest_with_clipped_noise() {
     let mut env = state_env(200);
     let mut offsets = Vec::new();
