@@ -50,7 +50,7 @@ impl Oracle {
             // Reach is Pick's approach: the Pick oracle succeeds at it on the way to its grasp.
             SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, config.base_scale)),
             SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, config.base_scale)),
-            SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone())),
+            SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone(), config.base_scale)),
             SubtaskConfig::Monolithic(mono) => Oracle::Monolithic(Box::new(MonolithicOracle::new(mono, config.base_scale))),
             other => {
                 let (skill, overrides) = other.articulated().expect("the other subtasks are Open/Close");
@@ -221,9 +221,9 @@ const ARM_MARGIN: f64 = 0.04;
 /// steps (else the next step's command turns it straight back).
 const DETOUR_STEPS: usize = 20;
 
-/// The pose of the work's door (its leaf's frame); `None` when the work has no door.
-fn work_door(s: &EnvState) -> Option<nalgebra::Isometry3<f64>> {
-    s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok())
+/// The poses of the apartment's doors (their leaves' frames).
+fn doors(s: &EnvState) -> Vec<nalgebra::Isometry3<f64>> {
+    s.grasp.handles.iter().filter(|h| h.is_hinge()).filter_map(|h| s.data().body_pose(h.body).ok()).collect()
 }
 
 /// How close (m, in the plane) the polyline through `points` (world frame) comes to the door
@@ -246,73 +246,84 @@ fn sampled(points: &[nalgebra::Point3<f64>]) -> impl Iterator<Item = nalgebra::P
     })
 }
 
-/// How close (m, in the plane) the arm comes to the work's door leaf or to a wall with the base
-/// at `pose` and the arm as it is in the base's frame now; `None` when the work has no door.
-fn arm_clearance(s: &EnvState, pose: BasePose) -> Option<f64> {
-    let door = work_door(s)?;
+/// How close (m, in the plane) the arm comes to a door's leaf (or to a wall, where `walls`)
+/// with the base at `pose` and the arm as it is in the base's frame now.
+fn arm_clearance(s: &EnvState, doors: &[nalgebra::Isometry3<f64>], walls: bool, pose: BasePose) -> Option<f64> {
     let now = s.robot.base_pose(s.data()).ok()?;
     let moved = pose.to_isometry() * now.to_isometry().inverse();
     let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
     joints.push(s.ee_position());
     let links: Vec<nalgebra::Point3<f64>> = joints.iter().map(|p| moved * nalgebra::Point3::from(*p)).collect();
-    let to_walls = sampled(&links).map(|p| s.apartment.walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
-    Some(polyline_to_leaf(&door, &links).min(to_walls.fold(f64::INFINITY, f64::min)) - LINK_RADIUS)
+    let walls = if walls { &s.apartment.walls[..] } else { &[] };
+    let to_walls = sampled(&links).map(|p| walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
+    let to_doors = doors.iter().map(|door| polyline_to_leaf(door, &links));
+    Some(to_walls.chain(to_doors).fold(f64::INFINITY, f64::min) - LINK_RADIUS)
 }
 
 /// Whether an arm reaching straight from `from` to `to` (world frame) would pass within a
-/// link's thickness of the work's door leaf.
+/// link's thickness of a door's leaf.
 fn line_meets_door(s: &EnvState, from: Vector3<f64>, to: Vector3<f64>) -> bool {
-    work_door(s).is_some_and(|door| polyline_to_leaf(&door, &[from.into(), to.into()]) < LINK_RADIUS)
+    doors(s).iter().any(|door| polyline_to_leaf(door, &[from.into(), to.into()]) < LINK_RADIUS)
 }
 
-/// Keeps the arm off the work's door leaf and off the walls while the base moves. A base
-/// command is a teleport: an arm link it moves into the leaf meets it with thousands of newtons
-/// at once, where the arm's own motion, driven through its PD loop, only presses. A command
-/// that would bring the arm within [`ARM_MARGIN`] of either, and closer than it is, becomes its
-/// turn alone, its drive alone, a backing up, or else a turn the other way round, kept for
-/// [`DETOUR_STEPS`].
-#[derive(Debug, Clone, Default)]
+/// Keeps the arm off the doors' leaves and off the walls while the base moves. A base command
+/// is a teleport: an arm link it moves into a leaf meets it with thousands of newtons at once,
+/// where the arm's own motion, driven through its PD loop, only presses. A command that would
+/// bring the arm within [`ARM_MARGIN`] of either, and closer than it is, becomes its turn alone,
+/// its drive alone, a backing up, or else a turn the other way round, kept for
+/// [`DETOUR_STEPS`]; failing all, the base stands.
+#[derive(Debug, Clone)]
 struct ArmGuard {
+    /// Whether the walls count (the arm at a fridge shelf), or the doors alone (navigating: the
+    /// walls' margin would cost the way round every corner).
+    walls: bool,
     /// The turn the other way round and the steps left of it.
     detour: Option<(f32, usize)>,
 }
 
 impl ArmGuard {
+    fn new(walls: bool) -> ArmGuard {
+        ArmGuard { walls, detour: None }
+    }
+
+    /// `action` with its base command steered.
     fn apply(&mut self, s: &EnvState, base_scale: f64, mut action: [f32; ACTION_DIM]) -> [f32; ACTION_DIM] {
-        let Ok(base) = s.robot.base_pose(s.data()) else { return action };
-        let Some(now) = arm_clearance(s, base) else { return action };
+        [action[0], action[1]] = self.steer(s, base_scale, action[0], action[1]);
+        action
+    }
+
+    /// The normalized base command (linear, angular) to give instead of the one asked for.
+    fn steer(&mut self, s: &EnvState, base_scale: f64, linear: f32, angular: f32) -> [f32; 2] {
+        let doors = doors(s);
+        let Ok(base) = s.robot.base_pose(s.data()) else { return [linear, angular] };
+        let Some(now) = arm_clearance(s, &doors, self.walls, base) else { return [linear, angular] };
         // A command is safe if it keeps the arm clear and the grid lets the base move.
+        let walls = self.walls;
         let safe = |linear: f32, angular: f32| {
             let scale = |c: f32| f64::from(c) * base_scale;
             let next = crate::robot::move_base(base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid);
-            !next.blocked && arm_clearance(s, next.pose).is_none_or(|d| d >= ARM_MARGIN || d >= now)
-        };
-        let (linear, angular) = (action[0], action[1]);
-        let mut command = |linear: f32, angular: f32| {
-            action[0] = linear;
-            action[1] = angular;
-            action
+            !next.blocked && arm_clearance(s, &doors, walls, next.pose).is_none_or(|d| d >= ARM_MARGIN || d >= now)
         };
         if let Some((turn, left)) = self.detour.take() {
             if left > 0 && safe(0.0, turn) {
                 self.detour = Some((turn, left - 1));
-                return command(0.0, turn);
+                return [0.0, turn];
             }
         }
         if (linear, angular) == (0.0, 0.0) || safe(linear, angular) {
-            return command(linear, angular);
+            return [linear, angular];
         }
         for (l, a) in [(0.0, angular), (linear, 0.0), (-0.5, 0.0)] {
             if (l, a) != (0.0, 0.0) && safe(l, a) {
-                return command(l, a);
+                return [l, a];
             }
         }
         let other_way = if angular >= 0.0 { -1.0 } else { 1.0 };
         if safe(0.0, other_way) {
             self.detour = Some((other_way, DETOUR_STEPS));
-            return command(0.0, other_way);
+            return [0.0, other_way];
         }
-        command(0.0, 0.0)
+        [0.0, 0.0]
     }
 }
 

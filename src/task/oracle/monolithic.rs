@@ -27,9 +27,9 @@ impl MonolithicOracle {
     pub fn new(config: &MonolithicConfig, base_scale: f64) -> MonolithicOracle {
         MonolithicOracle {
             config: config.clone(),
-            to_object: NavigateOracle::new(config.navigate.clone()),
+            to_object: NavigateOracle::new(config.navigate.clone(), base_scale),
             pick: PickPlaceOracle::new(OracleTask::Pick, base_scale),
-            to_goal: NavigateOracle::new(config.navigate.clone()),
+            to_goal: NavigateOracle::new(config.navigate.clone(), base_scale),
             place: PickPlaceOracle::new(OracleTask::Place, base_scale),
             picking: false,
             placing: false,

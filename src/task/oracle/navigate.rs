@@ -1,9 +1,10 @@
 //! The Navigate oracle: follow the goal's geodesic field (its region, or its one point) until
 //! the base stands inside it, turn to face the target, and stop, in the 20 discrete actions.
 //! A base the grid stops (against a corner it cannot cut) backs up turning for a few steps,
-//! then follows the field again.
+//! then follows the field again. Every move is checked against the arm (`ArmGuard`): beside the
+//! open fridge door a turn would carry the arm at rest into its leaf.
 
-use super::{KEEP_CLEAR, REVERSE_BEYOND, follow_field, in_front_of_work, stood_still, turn_toward};
+use super::{ArmGuard, KEEP_CLEAR, REVERSE_BEYOND, follow_field, in_front_of_work, stood_still, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
 use crate::task::navigate::NavigateConfig;
 use crate::scene::DistanceField;
@@ -26,11 +27,14 @@ pub struct NavigateOracle {
     /// to all of them, kept clear of walls (see
     /// [`crate::scene::NavGrid::distances_keeping_clear`]).
     steering: Option<(DistanceField, bool)>,
+    /// The base's speed per unit of action (m/s, rad/s), and the check of its moves.
+    base_scale: f64,
+    arm_guard: ArmGuard,
 }
 
 impl NavigateOracle {
-    pub fn new(config: NavigateConfig) -> NavigateOracle {
-        NavigateOracle { config, last: None, stalls: 0, escape: 0, steering: None }
+    pub fn new(config: NavigateConfig, base_scale: f64) -> NavigateOracle {
+        NavigateOracle { config, last: None, stalls: 0, escape: 0, steering: None, base_scale, arm_guard: ArmGuard::new(false) }
     }
 
     /// The discrete action for the current state.
@@ -49,6 +53,7 @@ impl NavigateOracle {
         } else {
             self.navigate(s, base)
         };
+        let action = self.guarded(s, action);
         self.last = Some((base, action));
         action
     }
@@ -75,6 +80,23 @@ impl NavigateOracle {
             return closest_action(0.0, if angular > 0.0 { angular.max(0.5) } else { angular.min(-0.5) });
         }
         NAV_STOP
+    }
+}
+
+impl NavigateOracle {
+    /// `action` steered clear by the arm guard where it turns in place (driving toward the
+    /// goal, a guard that backs away from the door loops with the field that leads past it);
+    /// a move the guard would turn into standing still stays as it is (the discrete action that
+    /// stands still is stop, which ends the skill).
+    fn guarded(&mut self, s: &EnvState, action: usize) -> usize {
+        let (linear, angular) = (NAV_LINEAR[action / NAV_ANGULAR.len()], NAV_ANGULAR[action % NAV_ANGULAR.len()]);
+        if linear != 0.0 || action == NAV_STOP {
+            return action;
+        }
+        match self.arm_guard.steer(s, self.base_scale, linear as f32, angular as f32) {
+            [0.0, 0.0] => action,
+            [l, a] => closest_action(f64::from(l), f64::from(a)),
+        }
     }
 }
 

@@ -246,7 +246,7 @@ impl PickPlaceOracle {
             carry_steps: 0,
             planning: None,
             base_scale,
-            arm_guard: ArmGuard::default(),
+            arm_guard: ArmGuard::new(true),
         }
     }
 
