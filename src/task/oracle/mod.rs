@@ -211,7 +211,7 @@ const DRIVE_PER_STEP: f64 = 0.05;
 const TURN_PER_STEP: f64 = 0.05;
 
 /// The fridge door's leaf in its body's frame, in the plane (m): its slab and its handle
-/// (`scene/furniture.rs`).
+/// (`scene/furniture.rs`; the fridge's is the only hinged door an apartment has).
 const DOOR_LEAF: [[f64; 2]; 2] = [[0.0, -0.8], [0.07, 0.0]];
 /// The arm's links count this thick (m) around the line through their joints.
 const LINK_RADIUS: f64 = 0.06;

@@ -1,8 +1,8 @@
 //! The Navigate oracle: follow the goal's geodesic field (its region, or its one point) until
 //! the base stands inside it, turn to face the target, and stop, in the 20 discrete actions.
 //! A base the grid stops (against a corner it cannot cut) backs up turning for a few steps,
-//! then follows the field again. Every move is checked against the arm (`ArmGuard`): beside the
-//! open fridge door a turn would carry the arm at rest into its leaf.
+//! then follows the field again. Every turn in place is checked against the arm (`ArmGuard`):
+//! beside the open fridge door a turn would carry the arm at rest into its leaf.
 
 use super::{ArmGuard, KEEP_CLEAR, REVERSE_BEYOND, follow_field, in_front_of_work, stood_still, turn_toward};
 use crate::task::action::{NAV_ACTIONS, NAV_ANGULAR, NAV_LINEAR, NAV_STOP};
@@ -81,9 +81,7 @@ impl NavigateOracle {
         }
         NAV_STOP
     }
-}
 
-impl NavigateOracle {
     /// `action` steered clear by the arm guard where it turns in place (driving toward the
     /// goal, a guard that backs away from the door loops with the field that leads past it);
     /// a move the guard would turn into standing still stays as it is (the discrete action that
