@@ -246,18 +246,39 @@ fn sampled(points: &[nalgebra::Point3<f64>]) -> impl Iterator<Item = nalgebra::P
     })
 }
 
-/// How close (m, in the plane) the arm comes to a door's leaf (or to a wall, where `walls`)
-/// with the base at `pose` and the arm as it is in the base's frame now.
-fn arm_clearance(s: &EnvState, doors: &[nalgebra::Isometry3<f64>], walls: bool, pose: BasePose) -> Option<f64> {
-    let now = s.robot.base_pose(s.data()).ok()?;
-    let moved = pose.to_isometry() * now.to_isometry().inverse();
-    let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
-    joints.push(s.ee_position());
-    let links: Vec<nalgebra::Point3<f64>> = joints.iter().map(|p| moved * nalgebra::Point3::from(*p)).collect();
-    let walls = if walls { &s.apartment.walls[..] } else { &[] };
-    let to_walls = sampled(&links).map(|p| walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
-    let to_doors = doors.iter().map(|door| polyline_to_leaf(door, &links));
-    Some(to_walls.chain(to_doors).fold(f64::INFINITY, f64::min) - LINK_RADIUS)
+/// The arm's surroundings for [`ArmGuard`]: the arm as it stands (the polyline through its
+/// joints and the end-effector, world frame, the base at `base`), the doors' leaves and the
+/// walls that count. Read once per step; each candidate base pose only moves the polyline.
+struct ArmSurroundings<'a> {
+    links: Vec<nalgebra::Point3<f64>>,
+    base: BasePose,
+    doors: Vec<nalgebra::Isometry3<f64>>,
+    walls: &'a [crate::scene::Rect],
+}
+
+impl<'a> ArmSurroundings<'a> {
+    /// The arm, the doors and (where `walls`) the walls as they are now.
+    fn of(s: &'a EnvState, walls: bool) -> Option<ArmSurroundings<'a>> {
+        let base = s.robot.base_pose(s.data()).ok()?;
+        let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
+        joints.push(s.ee_position());
+        Some(ArmSurroundings {
+            links: joints.into_iter().map(nalgebra::Point3::from).collect(),
+            base,
+            doors: doors(s),
+            walls: if walls { &s.apartment.walls[..] } else { &[] },
+        })
+    }
+
+    /// How close (m, in the plane) the arm comes to a door's leaf or a wall with the base at
+    /// `pose`, the arm as it is in the base's frame now.
+    fn clearance(&self, pose: BasePose) -> f64 {
+        let moved = pose.to_isometry() * self.base.to_isometry().inverse();
+        let links: Vec<nalgebra::Point3<f64>> = self.links.iter().map(|p| moved * p).collect();
+        let to_walls = sampled(&links).map(|p| self.walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
+        let to_doors = self.doors.iter().map(|door| polyline_to_leaf(door, &links));
+        to_walls.chain(to_doors).fold(f64::INFINITY, f64::min) - LINK_RADIUS
+    }
 }
 
 /// Whether an arm reaching straight from `from` to `to` (world frame) would pass within a
@@ -294,15 +315,14 @@ impl ArmGuard {
 
     /// The normalized base command (linear, angular) to give instead of the one asked for.
     fn steer(&mut self, s: &EnvState, base_scale: f64, linear: f32, angular: f32) -> [f32; 2] {
-        let doors = doors(s);
-        let Ok(base) = s.robot.base_pose(s.data()) else { return [linear, angular] };
-        let Some(now) = arm_clearance(s, &doors, self.walls, base) else { return [linear, angular] };
+        let Some(around) = ArmSurroundings::of(s, self.walls) else { return [linear, angular] };
+        let now = around.clearance(around.base);
         // A command is safe if it keeps the arm clear and the grid lets the base move.
-        let walls = self.walls;
         let safe = |linear: f32, angular: f32| {
             let scale = |c: f32| f64::from(c) * base_scale;
-            let next = crate::robot::move_base(base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid);
-            !next.blocked && arm_clearance(s, &doors, walls, next.pose).is_none_or(|d| d >= ARM_MARGIN || d >= now)
+            let next = crate::robot::move_base(around.base, scale(linear), scale(angular), crate::task::state::CONTROL_DT, &s.grid);
+            let d = around.clearance(next.pose);
+            !next.blocked && (d >= ARM_MARGIN || d >= now)
         };
         if let Some((turn, left)) = self.detour.take() {
             if left > 0 && safe(0.0, turn) {

@@ -91,7 +91,7 @@ impl NavigateOracle {
         if linear != 0.0 || action == NAV_STOP {
             return action;
         }
-        match self.arm_guard.steer(s, self.base_scale, linear as f32, angular as f32) {
+        match self.arm_guard.steer(s, self.base_scale, 0.0, angular as f32) {
             [0.0, 0.0] => action,
             [l, a] => closest_action(f64::from(l), f64::from(a)),
         }
