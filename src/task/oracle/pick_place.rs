@@ -579,8 +579,10 @@ impl PickPlaceOracle {
     /// The cells the base should stand on and their field: in front of the fridge across from
     /// the object (at a shelf), else the ring at the standoff distance from it.
     fn ring(&mut self, s: &EnvState, object: Vector3<f64>) -> &(DistanceField, Vec<Cell>) {
+        let mut at_shelf = Vec::new();
         if self.field.is_none() {
             self.planning = planning_grid(s);
+            at_shelf = self.shelf_stances(s, object);
         }
         let grid = self.planning.as_ref().unwrap_or(&s.grid);
         self.field.get_or_insert_with(|| {
@@ -589,18 +591,6 @@ impl PickPlaceOracle {
                 (x - object.x).hypot(y - object.y)
             };
             let near: Vec<Cell> = grid.cells_within(object.x, object.y, 2.5);
-            // Straight across from the object, else (a door open at a right angle takes the
-            // cells across from the hinge side) as nearly across as the grid allows.
-            let at_shelf: Vec<Cell> = Shelf::of(s).map_or_else(Vec::new, |shelf| {
-                let across = |sideways: f64| -> Vec<Cell> {
-                    near.iter().copied().filter(|c| {
-                        let [x, y] = grid.center(*c);
-                        shelf.is_stance(x, y, object, sideways)
-                    }).collect()
-                };
-                let straight = across(SHELF_STANCE_SIDEWAYS);
-                if straight.is_empty() { across(SHELF_STANCE_SIDEWAYS_MOST) } else { straight }
-            });
             if !at_shelf.is_empty() {
                 return (grid.distances_keeping_clear(&at_shelf, KEEP_CLEAR), at_shelf);
             }
@@ -617,6 +607,25 @@ impl PickPlaceOracle {
             let ring: Vec<Cell> = candidates.into_iter().filter(|c| (radii.start..radii.end - 0.03).contains(&planar(c))).collect();
             (grid.distances_keeping_clear(&ring, KEEP_CLEAR), ring)
         })
+    }
+
+    /// The cells in front of the fridge (the work at a shelf) that the base should stand on:
+    /// straight across from the object, else (a door open at a right angle takes the cells
+    /// across from the hinge side) as nearly across as the grid allows; of those, the ones the
+    /// planar arm has a clear reach in from, where any has (else it would reach in by inverse
+    /// kinematics, or stand and pose the arm on a line it cannot reach along).
+    fn shelf_stances(&self, s: &EnvState, object: Vector3<f64>) -> Vec<Cell> {
+        let Some(shelf) = Shelf::of(s) else { return Vec::new() };
+        let aim = self.shelf_aim(object);
+        let cells: Vec<(Cell, [f64; 2])> = s.grid.cells_within(object.x, object.y, 2.5).into_iter().map(|c| (c, s.grid.center(c))).collect();
+        let reaches = |[x, y]: [f64; 2]| {
+            let facing = crate::robot::BasePose::new(x, y, (aim.y - y).atan2(aim.x - x));
+            self.mobile() && self.plan_reach_in(s, &shelf, facing, object).is_some()
+        };
+        let bands = [SHELF_STANCE_SIDEWAYS, SHELF_STANCE_SIDEWAYS_MOST].map(|sideways| cells.iter().copied().filter(|(_, [x, y])| shelf.is_stance(*x, *y, object, sideways)).collect::<Vec<_>>());
+        let reaching = bands.iter().map(|band| band.iter().copied().filter(|&(_, centre)| reaches(centre)).collect::<Vec<_>>()).find(|band| !band.is_empty());
+        let chosen = reaching.or_else(|| bands.into_iter().find(|band| !band.is_empty())).unwrap_or_default();
+        chosen.into_iter().map(|(c, _)| c).collect()
     }
 
     /// The base stands on a ring cell (where the ring's geodesic field is zero).
