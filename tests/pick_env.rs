@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use m3::task::observation::Sensor;
 use m3::task::{EnvConfig, RearrangeEnv};
 
 fn config(sensors: &str, max_steps: usize) -> EnvConfig {
@@ -266,6 +267,28 @@ fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
         }
         let moved = (env.state().unwrap().work_joint().unwrap() - door).abs();
         assert!(moved < 0.05, "start {seed}: the door turned {moved:.3} rad");
+    }
+}
+
+#[test]
+fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
+    use m3::task::oracle::Oracle;
+    // Starts whose nearest stance cells in front of the fridge had no clear planar reach (the
+    // forearm's line to the object met a side wall): the oracle stood there and ran out of time
+    // until it drove only to cells with a reach (BENCHMARKS.md, "Skill oracles").
+    let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
+    config.observation.sensors = vec![Sensor::ArmJoints, Sensor::Holding];
+    let mut env = RearrangeEnv::new(config.clone()).unwrap();
+    for seed in [22, 62] {
+        env.reset(Some(seed)).unwrap();
+        let mut oracle = Oracle::for_config(&config);
+        let result = loop {
+            let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
+            if result.terminated || result.truncated {
+                break result;
+            }
+        };
+        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
     }
 }
 
