@@ -260,7 +260,7 @@ fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
         let mut oracle = Oracle::for_config(&config);
         for _ in 0..40 {
             let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
-            assert_ne!(result.info.failure.as_deref(), Some("accumulated collision force"), "start {seed}");
+            assert_ne!(result.info.failure, Some("accumulated collision force"), "start {seed}");
             if result.terminated || result.truncated {
                 break;
             }

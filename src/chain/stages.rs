@@ -185,10 +185,10 @@ impl Progress {
     /// Checks the current stage's goal on `s` and, when it holds, counts it (one stage per call:
     /// call once per control step).
     pub fn update(&mut self, s: &EnvState) -> usize {
-        if let Some((_, checks)) = self.stages.get(self.completed) {
-            if checks.iter().all(|c| holds(c, s)) {
-                self.completed += 1;
-            }
+        if let Some((_, checks)) = self.stages.get(self.completed)
+            && checks.iter().all(|c| holds(c, s))
+        {
+            self.completed += 1;
         }
         self.completed
     }

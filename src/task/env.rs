@@ -406,10 +406,10 @@ impl RearrangeEnv {
             if state.force > 0.0 {
                 continue;
             }
-            if let Some(nav) = self.config.subtask.navigation() {
-                if navigate::at_goal(nav, &Distances::of(&state)) {
-                    continue;
-                }
+            if let Some(nav) = self.config.subtask.navigation()
+                && navigate::at_goal(nav, &Distances::of(&state))
+            {
+                continue;
             }
             state.force = 0.0;
             state.accumulated_force = 0.0;

@@ -27,7 +27,11 @@ enum Command {
     Step(Vec<Vec<f32>>),
 }
 
-type Reply = Result<Vec<(Observation, Option<StepResult>, Option<Observation>)>, String>;
+/// One environment's answer to a command: its observation, the step's result (none after a
+/// reset) and, where the step ended the episode and auto-reset it, the episode's last observation.
+type EnvReply = (Observation, Option<StepResult>, Option<Observation>);
+
+type Reply = Result<Vec<EnvReply>, String>;
 
 struct Worker {
     commands: mpsc::Sender<Command>,
@@ -134,7 +138,7 @@ impl VectorEnv {
         self.num_envs
     }
 
-    fn exchange(&mut self, make: impl Fn(&Worker) -> Command) -> Result<Vec<(Observation, Option<StepResult>, Option<Observation>)>, TaskError> {
+    fn exchange(&mut self, make: impl Fn(&Worker) -> Command) -> Result<Vec<EnvReply>, TaskError> {
         for worker in &self.workers {
             worker.commands.send(make(worker)).map_err(|_| TaskError::State("an environment thread has stopped".into()))?;
         }

@@ -37,7 +37,7 @@ const MAX_REACH_STEP: f64 = 0.05;
 /// The oracle of a skill config.
 #[derive(Debug, Clone)]
 pub enum Oracle {
-    PickPlace(PickPlaceOracle),
+    PickPlace(Box<PickPlaceOracle>),
     Articulated(ArticulatedOracle),
     Navigate(NavigateOracle),
     Monolithic(Box<MonolithicOracle>),
@@ -48,8 +48,8 @@ impl Oracle {
     pub fn for_config(config: &EnvConfig) -> Oracle {
         match &config.subtask {
             // Reach is Pick's approach: the Pick oracle succeeds at it on the way to its grasp.
-            SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Pick, config.base_scale)),
-            SubtaskConfig::Place(_) => Oracle::PickPlace(PickPlaceOracle::new(OracleTask::Place, config.base_scale)),
+            SubtaskConfig::Pick(_) | SubtaskConfig::Reach(_) => Oracle::PickPlace(Box::new(PickPlaceOracle::new(OracleTask::Pick, config.base_scale))),
+            SubtaskConfig::Place(_) => Oracle::PickPlace(Box::new(PickPlaceOracle::new(OracleTask::Place, config.base_scale))),
             SubtaskConfig::Navigate(nav) => Oracle::Navigate(NavigateOracle::new(nav.clone(), config.base_scale)),
             SubtaskConfig::Monolithic(mono) => Oracle::Monolithic(Box::new(MonolithicOracle::new(mono, config.base_scale))),
             other => {
@@ -324,11 +324,12 @@ impl ArmGuard {
             let d = around.clearance(next.pose);
             !next.blocked && (d >= ARM_MARGIN || d >= now)
         };
-        if let Some((turn, left)) = self.detour.take() {
-            if left > 0 && safe(0.0, turn) {
-                self.detour = Some((turn, left - 1));
-                return [0.0, turn];
-            }
+        if let Some((turn, left)) = self.detour.take()
+            && left > 0
+            && safe(0.0, turn)
+        {
+            self.detour = Some((turn, left - 1));
+            return [0.0, turn];
         }
         if (linear, angular) == (0.0, 0.0) || safe(linear, angular) {
             return [linear, angular];

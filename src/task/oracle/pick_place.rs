@@ -298,15 +298,15 @@ impl PickPlaceOracle {
             }
         }
         // Back away from the furniture (mobile), so that the object clears it at rest height.
-        if self.mobile() {
-            if let Ok(base) = s.robot.base_pose(data) {
-                if (lift.x - base.x).hypot(lift.y - base.y) < BACK_OFF && self.back_steps < MAX_BACK_STEPS {
-                    self.back_steps += 1;
-                    let mut back = [0.0f32; ACTION_DIM];
-                    back[0] = -0.6;
-                    return back;
-                }
-            }
+        if self.mobile()
+            && let Ok(base) = s.robot.base_pose(data)
+            && (lift.x - base.x).hypot(lift.y - base.y) < BACK_OFF
+            && self.back_steps < MAX_BACK_STEPS
+        {
+            self.back_steps += 1;
+            let mut back = [0.0f32; ACTION_DIM];
+            back[0] = -0.6;
+            return back;
         }
         // The planar arm goes straight to the planar posture nearest it that has the
         // end-effector at rest.
