@@ -67,8 +67,8 @@ const CLOSE_ENOUGH: f64 = 0.03;
 /// the base's heading; at the fridge, the arm reaches sideways.
 const DRAWER_FACING: f64 = 0.05;
 const FRIDGE_FACING: f64 = 0.6;
-/// The fridge door's width (m, `scene/furniture.rs`).
-const DOOR_WIDTH: f64 = 0.8;
+/// The fridge door's width (m): its leaf's extent along its frame's −y.
+const DOOR_WIDTH: f64 = -super::DOOR_LEAF[0][1];
 /// Within this distance of the stance (m), the arm starts for the fridge's approach point.
 const EARLY_REACH: f64 = 1.0;
 /// Give up driving to the stance after this many steps (something is in the way).
@@ -379,7 +379,7 @@ impl ArticulatedOracle {
     /// made with the doors closed).
     fn clear_of_door(&self, s: &EnvState, x: f64, y: f64) -> bool {
         let Some(door) = s.handle().filter(|h| h.is_hinge()).and_then(|h| s.data().body_pose(h.body).ok()) else { return true };
-        // The door runs from the hinge along its frame's −y, 0.8 m (see furniture.rs).
+        // The door runs from the hinge along its frame's −y; its slab's midline lies at x = 0.02.
         let local = door.inverse_transform_point(&Point3::new(x, y, door.translation.z));
         let along = local.y.clamp(-DOOR_WIDTH, 0.0);
         (local.x - 0.02).hypot(local.y - along) >= crate::scene::navgrid::ROBOT_RADIUS + 0.05
