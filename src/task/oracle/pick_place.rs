@@ -582,7 +582,7 @@ impl PickPlaceOracle {
         let mut at_shelf = Vec::new();
         if self.field.is_none() {
             self.planning = planning_grid(s);
-            at_shelf = self.shelf_stances(s, object);
+            at_shelf = self.shelf_stances(s, self.planning.as_ref().unwrap_or(&s.grid), object);
         }
         let grid = self.planning.as_ref().unwrap_or(&s.grid);
         self.field.get_or_insert_with(|| {
@@ -609,15 +609,16 @@ impl PickPlaceOracle {
         })
     }
 
-    /// The cells in front of the fridge (the work at a shelf) that the base should stand on:
-    /// straight across from the object, else (a door open at a right angle takes the cells
-    /// across from the hinge side) as nearly across as the grid allows; of those, the ones the
-    /// planar arm has a clear reach in from, where any has (else it would reach in by inverse
-    /// kinematics, or stand and pose the arm on a line it cannot reach along).
-    fn shelf_stances(&self, s: &EnvState, object: Vector3<f64>) -> Vec<Cell> {
+    /// The cells of `grid` (the one the ring's field is made on) in front of the fridge (the
+    /// work at a shelf) that the base should stand on: straight across from the object, else (a
+    /// door open at a right angle takes the cells across from the hinge side) as nearly across
+    /// as the grid allows; of those, the ones the planar arm has a clear reach in from, where
+    /// any has (else it would reach in by inverse kinematics, or stand and pose the arm on a
+    /// line it cannot reach along).
+    fn shelf_stances(&self, s: &EnvState, grid: &NavGrid, object: Vector3<f64>) -> Vec<Cell> {
         let Some(shelf) = Shelf::of(s) else { return Vec::new() };
         let aim = self.shelf_aim(object);
-        let cells: Vec<(Cell, [f64; 2])> = s.grid.cells_within(object.x, object.y, 2.5).into_iter().map(|c| (c, s.grid.center(c))).collect();
+        let cells: Vec<(Cell, [f64; 2])> = grid.cells_within(object.x, object.y, 2.5).into_iter().map(|c| (c, grid.center(c))).collect();
         let reaches = |[x, y]: [f64; 2]| {
             let facing = crate::robot::BasePose::new(x, y, (aim.y - y).atan2(aim.x - x));
             self.mobile() && self.plan_reach_in(s, &shelf, facing, object).is_some()
