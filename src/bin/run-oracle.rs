@@ -22,6 +22,9 @@ struct Args {
     /// Seed of the first initial state (run i uses seed + i).
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// Also print each run's seed, ending and steps, one line per run.
+    #[arg(long)]
+    list: bool,
 }
 
 fn run(args: &Args) -> m3::cli::Outcome {
@@ -44,6 +47,9 @@ fn run(args: &Args) -> m3::cli::Outcome {
                     (false, Some(failure)) => failure.to_string(),
                     (false, None) => "time limit".to_string(),
                 };
+                if args.list {
+                    bar.suspend(|| println!("seed {} {ending} {}", args.seed + i as u64, env.state().map_or(0, |s| s.steps)));
+                }
                 successes += usize::from(result.info.success);
                 *endings.entry(ending).or_default() += 1;
                 break;
