@@ -210,3 +210,31 @@ fn two_threads_stepping_one_shared_model_match_one_thread() {
         assert_eq!(state, alone, "bit-identical to the single-thread run");
     }
 }
+
+#[test]
+fn a_bodys_reach_along_a_direction_follows_its_geoms_shapes_and_orientation() {
+    // A box turned a quarter round z (its 0.3 m half extent now along y), a cylinder standing
+    // 0.2 m out along x from the origin, and a body with no geoms.
+    let xml = "<mujoco><worldbody>\
+        <body name='things' euler='0 0 90'>\
+          <geom type='box' size='0.3 0.1 0.05'/>\
+          <geom type='cylinder' size='0.04 0.12' pos='0 -0.2 0'/>\
+        </body>\
+        <body name='empty' pos='1 0 0'/>\
+        </worldbody></mujoco>";
+    let model = Arc::new(Model::from_xml_string(xml).unwrap());
+    let mut data = Data::new(&model).unwrap();
+    data.forward().unwrap();
+    let things = model.body_id("things").unwrap();
+    let reach = |x: f64, y: f64, z: f64| data.body_reach_along(things, &nalgebra::Vector3::new(x, y, z)).unwrap().unwrap();
+    // Along world +x: the cylinder (its body-frame -y is world +x) 0.2 + 0.04 beyond the box's 0.1.
+    assert!((reach(1.0, 0.0, 0.0) - 0.24).abs() < 1e-9, "{}", reach(1.0, 0.0, 0.0));
+    assert!((reach(-1.0, 0.0, 0.0) - 0.1).abs() < 1e-9);
+    assert!((reach(0.0, 1.0, 0.0) - 0.3).abs() < 1e-9);
+    // Up: the cylinder's half height over the box's.
+    assert!((reach(0.0, 0.0, 1.0) - 0.12).abs() < 1e-9);
+    let diagonal = std::f64::consts::FRAC_1_SQRT_2;
+    assert!((reach(diagonal, diagonal, 0.0) - (0.3 + 0.1) * diagonal).abs() < 1e-9, "the box's corner");
+    assert_eq!(data.body_reach_along(model.body_id("empty").unwrap(), &nalgebra::Vector3::x()).unwrap(), None);
+    assert!(data.body_reach_along(999, &nalgebra::Vector3::x()).is_err(), "an unknown body is an error");
+}

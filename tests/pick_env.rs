@@ -271,6 +271,30 @@ fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_keeps_the_arms_collision_boxes_off_walls() {
+    use m3::task::oracle::Oracle;
+    // Start 82: backing and turning by the apartment's outer wall, the forearm's box corner met
+    // it (6 kN) while the line through the arm's joints stood 10 cm off; start 16: driving the
+    // posed arm in, the forearm's box, 0.087 m to the right of the arm's plane, met the fridge's
+    // side wall. Both ended on the collision force until the guard checked the arm's boxes and
+    // the planar reach each link's own width to each side (BENCHMARKS.md, "Skill oracles").
+    let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
+    config.observation.sensors = vec![Sensor::ArmJoints, Sensor::Holding];
+    let mut env = RearrangeEnv::new(config.clone()).unwrap();
+    for seed in [82, 16] {
+        env.reset(Some(seed)).unwrap();
+        let mut oracle = Oracle::for_config(&config);
+        loop {
+            let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
+            assert_ne!(result.info.failure, Some("accumulated collision force"), "start {seed} at step {}", env.state().unwrap().steps);
+            if result.terminated || result.truncated {
+                break;
+            }
+        }
+    }
+}
+
+#[test]
 fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
     use m3::task::oracle::Oracle;
     // Starts whose nearest stance cells in front of the fridge had no clear planar reach (the

@@ -197,6 +197,31 @@ fn the_rest_pose_puts_the_end_effector_in_front_of_the_robot() {
 }
 
 #[test]
+fn the_arms_collision_box_edges_stand_off_its_joint_line_as_the_boxes_do() {
+    let robot = fetch();
+    let apartment = Apartment::new(0, 0).unwrap();
+    let (_, data, handle) = compiled(&apartment, &robot);
+    let mut line: Vec<nalgebra::Vector3<f64>> = handle.arm_joint_anchors(&data).unwrap();
+    line.push(handle.end_effector(&data).unwrap().translation.vector);
+    let off_line = |p: &nalgebra::Point3<f64>| {
+        line.windows(2)
+            .map(|w| {
+                let (a, b) = (w[0], w[1]);
+                let t = ((p.coords - a).dot(&(b - a)) / (b - a).norm_squared().max(1e-12)).clamp(0.0, 1.0);
+                (p.coords - (a + (b - a) * t)).norm()
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let edges = handle.arm_box_edges(&data, 0.02).unwrap();
+    // Ten links (shoulder pan to the fingers), each box's twelve edges 2 cm apart or closer.
+    assert!(edges.len() > 10 * 12 * 2, "{} points", edges.len());
+    let farthest = edges.iter().map(off_line).fold(0.0f64, f64::max);
+    // The forearm's box reaches 0.087 m to one side and 0.052 m up of the line through its
+    // joints (fetch.urdf): its corners stand 0.10 m off, beyond a 0.06 m link radius.
+    assert!((0.09..0.2).contains(&farthest), "the farthest edge point stands {farthest:.3} m off the joint line");
+}
+
+#[test]
 fn the_arm_speed_limit_slows_only_arm_joints_past_it() {
     let robot = fetch();
     let apartment = Apartment::new(0, 0).unwrap();

@@ -6,7 +6,7 @@ use nalgebra::{Isometry3, Matrix3, Rotation3, Translation3, UnitQuaternion, Vect
 
 use super::error::{MujocoError, PhysicsWarning, WarningKind, Warnings};
 use super::ffi;
-use super::model::{Model, ObjKind};
+use super::model::{GeomShape, Model, ObjKind};
 
 /// One contact between two geoms, in world coordinates.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -201,6 +201,33 @@ impl Data {
     pub fn geom_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {
         let d = self.d();
         self.pose_from(d.geom_xpos, d.geom_xmat, ObjKind::Geom, id)
+    }
+
+    /// How far (m) body `id`'s boxes, cylinders and spheres reach from its origin along the
+    /// unit vector `direction` (world frame, as of the last forward); `None` where it has none.
+    pub fn body_reach_along(&self, id: usize, direction: &Vector3<f64>) -> Result<Option<f64>, MujocoError> {
+        let model = self.model.clone();
+        let origin = self.body_pose(id)?.translation.vector;
+        let mut reach: Option<f64> = None;
+        for geom in 0..model.ngeom() {
+            if model.geom_body(geom)? != id {
+                continue;
+            }
+            let pose = self.geom_pose(geom)?;
+            let axis = |i: usize| pose.rotation * Vector3::ith(i, 1.0);
+            let support = match model.geom_shape(geom)? {
+                GeomShape::Box(half) => (0..3).map(|i| half[i] * axis(i).dot(direction).abs()).sum::<f64>(),
+                GeomShape::Cylinder { radius, half_height } => {
+                    let along = axis(2).dot(direction);
+                    radius * (1.0 - along * along).max(0.0).sqrt() + half_height * along.abs()
+                }
+                GeomShape::Sphere(radius) => radius,
+                GeomShape::Other => continue,
+            };
+            let here = (pose.translation.vector - origin).dot(direction) + support;
+            reach = Some(reach.map_or(here, |r| r.max(here)));
+        }
+        Ok(reach)
     }
 
     pub fn site_pose(&self, id: usize) -> Result<Isometry3<f64>, MujocoError> {

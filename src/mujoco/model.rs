@@ -53,6 +53,18 @@ impl ObjKind {
     }
 }
 
+/// A geom's shape and size (m), for the shapes the project's scenes are made of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum GeomShape {
+    /// Half extents.
+    Box([f64; 3]),
+    /// Around the geom's z axis.
+    Cylinder { radius: f64, half_height: f64 },
+    Sphere(f64),
+    /// A plane, capsule, ellipsoid, mesh or height field.
+    Other,
+}
+
 /// An immutable compiled MuJoCo model. Share it between threads with `Arc<Model>`; each
 /// environment steps its own [`super::Data`].
 pub struct Model {
@@ -313,6 +325,29 @@ impl Model {
         self.check_id(ObjKind::Geom, id)?;
         // SAFETY: geom_bodyid has ngeom entries and id < ngeom.
         Ok(unsafe { *self.raw().geom_bodyid.add(id) } as usize)
+    }
+
+    /// The shape of geom `id`.
+    pub fn geom_shape(&self, id: usize) -> Result<GeomShape, MujocoError> {
+        self.check_id(ObjKind::Geom, id)?;
+        // SAFETY: geom_type has ngeom entries, geom_size three per geom, and id < ngeom.
+        let (kind, size) = unsafe {
+            let size = self.raw().geom_size.add(3 * id);
+            (*self.raw().geom_type.add(id), [*size, *size.add(1), *size.add(2)])
+        };
+        Ok(match kind {
+            k if k == ffi::mjGEOM_BOX as i32 => GeomShape::Box(size),
+            k if k == ffi::mjGEOM_CYLINDER as i32 => GeomShape::Cylinder { radius: size[0], half_height: size[1] },
+            k if k == ffi::mjGEOM_SPHERE as i32 => GeomShape::Sphere(size[0]),
+            _ => GeomShape::Other,
+        })
+    }
+
+    /// The parent of body `id` (the world, body 0, is its own).
+    pub fn body_parent(&self, id: usize) -> Result<usize, MujocoError> {
+        self.check_id(ObjKind::Body, id)?;
+        // SAFETY: body_parentid has nbody entries and id < nbody.
+        Ok(unsafe { *self.raw().body_parentid.add(id) } as usize)
     }
 
     /// The top-level body (a child of the world) of the subtree that body `id` belongs to.

@@ -150,6 +150,9 @@ pub struct Robot {
     arm_dofs: Vec<usize>,
     arm_actuators: Vec<usize>,
     arm_limits: Vec<Option<(f64, f64)>>,
+    /// The box geoms of the arm and gripper (the bodies the first arm joint moves) and their
+    /// half extents.
+    arm_boxes: Vec<(usize, [f64; 3])>,
     gripper_qpos: Vec<usize>,
     gripper_actuators: Vec<usize>,
     rest_pose: Vec<f64>,
@@ -188,8 +191,24 @@ impl Robot {
                     .then_some((joint.limit.lower, joint.limit.upper))
             })
             .collect();
+        let arm_root = match arm_joints.first() {
+            Some(&joint) => Some(model.dof_body(model.joint_dof_address(joint)?)?),
+            None => None,
+        };
+        let mut arm_boxes = Vec::new();
+        for geom in 0..model.ngeom() {
+            let (Some(root), crate::mujoco::GeomShape::Box(half)) = (arm_root, model.geom_shape(geom)?) else { continue };
+            let mut body = model.geom_body(geom)?;
+            while body != root && body != 0 {
+                body = model.body_parent(body)?;
+            }
+            if body == root {
+                arm_boxes.push((geom, half));
+            }
+        }
         Ok(Robot {
             base_body: model.body_id(&spec.root_link)?,
+            arm_boxes,
             end_effector_site: model.site_id(END_EFFECTOR_SITE)?,
             arm_joints: arm_joints.clone(),
             arm_qpos: addresses(&arm_joints, Model::joint_qpos_address)?,
@@ -239,6 +258,30 @@ impl Robot {
     /// Each arm joint's anchor (world, as of the last forward or step).
     pub fn arm_joint_anchors(&self, data: &Data) -> Result<Vec<Vector3<f64>>, MujocoError> {
         self.arm_joints.iter().map(|&j| data.joint_anchor_axis(j).map(|(anchor, _)| anchor)).collect()
+    }
+
+    /// Points on the edges of the arm's and gripper's collision boxes (world, as of the last
+    /// forward or step): each box's corners and its edges every `spacing` (m) or closer. What
+    /// the arm could touch first lies on them wherever it meets a wall or a door's leaf, which
+    /// stand upright.
+    pub fn arm_box_edges(&self, data: &Data, spacing: f64) -> Result<Vec<nalgebra::Point3<f64>>, MujocoError> {
+        let mut points = Vec::new();
+        for &(geom, half) in &self.arm_boxes {
+            let pose = data.geom_pose(geom)?;
+            let corner = |i: usize| nalgebra::Point3::new(if i & 1 == 0 { -half[0] } else { half[0] }, if i & 2 == 0 { -half[1] } else { half[1] }, if i & 4 == 0 { -half[2] } else { half[2] });
+            // The twelve edges join corners that differ in one axis (one bit).
+            for a in 0..8 {
+                for axis in [1, 2, 4] {
+                    if a & axis != 0 {
+                        continue;
+                    }
+                    let (from, to) = (corner(a), corner(a | axis));
+                    let samples = ((to - from).norm() / spacing).ceil().max(1.0) as usize;
+                    points.extend((0..=samples).map(|k| pose * (from + (to - from) * (k as f64 / samples as f64))));
+                }
+            }
+        }
+        Ok(points)
     }
 
     pub fn arm_positions(&self, data: &Data) -> Vec<f64> {

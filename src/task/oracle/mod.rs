@@ -213,7 +213,7 @@ const TURN_PER_STEP: f64 = 0.05;
 /// The fridge door's leaf in its body's frame, in the plane (m): its slab and its handle
 /// (`scene/furniture.rs`; the fridge's is the only hinged door an apartment has).
 const DOOR_LEAF: [[f64; 2]; 2] = [[0.0, -0.8], [0.07, 0.0]];
-/// The arm's links count this thick (m) around the line through their joints.
+/// An arm reaching along a line counts this thick (m) around it.
 const LINK_RADIUS: f64 = 0.06;
 /// A base command may not bring the arm closer than this (m) to the door's leaf or a wall.
 const ARM_MARGIN: f64 = 0.04;
@@ -226,47 +226,39 @@ fn doors(s: &EnvState) -> Vec<nalgebra::Isometry3<f64>> {
     s.grasp.handles.iter().filter(|h| h.is_hinge()).filter_map(|h| s.data().body_pose(h.body).ok()).collect()
 }
 
-/// How close (m, in the plane) the polyline through `points` (world frame) comes to the door
-/// leaf, with the door at `door`.
-fn polyline_to_leaf(door: &nalgebra::Isometry3<f64>, points: &[nalgebra::Point3<f64>]) -> f64 {
-    let to_leaf = |p: nalgebra::Point3<f64>| {
-        let p = door.inverse_transform_point(&p);
-        let dx = (DOOR_LEAF[0][0] - p.x).max(p.x - DOOR_LEAF[1][0]).max(0.0);
-        let dy = (DOOR_LEAF[0][1] - p.y).max(p.y - DOOR_LEAF[1][1]).max(0.0);
-        dx.hypot(dy)
-    };
-    sampled(points).map(to_leaf).fold(f64::INFINITY, f64::min)
+/// How far (m, in the plane) `p` (world frame) lies from the door leaf, the door at `door`.
+fn to_leaf(door: &nalgebra::Isometry3<f64>, p: nalgebra::Point3<f64>) -> f64 {
+    let p = door.inverse_transform_point(&p);
+    let dx = (DOOR_LEAF[0][0] - p.x).max(p.x - DOOR_LEAF[1][0]).max(0.0);
+    let dy = (DOOR_LEAF[0][1] - p.y).max(p.y - DOOR_LEAF[1][1]).max(0.0);
+    dx.hypot(dy)
 }
 
-/// Points along the polyline through `points`, every 2 cm or closer.
-fn sampled(points: &[nalgebra::Point3<f64>]) -> impl Iterator<Item = nalgebra::Point3<f64>> + '_ {
-    points.windows(2).flat_map(|link| {
-        let samples = ((link[1] - link[0]).norm() / 0.02).ceil().max(1.0) as usize;
-        (0..=samples).map(move |i| link[0] + (link[1] - link[0]) * (i as f64 / samples as f64))
-    })
-}
-
-/// The arm's surroundings for [`ArmGuard`]: the arm as it stands (the polyline through its
-/// joints and the end-effector, world frame, the base at `base`), the doors' leaves and the
-/// walls that count. Read once per step; each candidate base pose only moves the polyline.
-struct ArmSurroundings<'a> {
-    links: Vec<nalgebra::Point3<f64>>,
+/// The arm's surroundings for [`ArmGuard`]: the arm as it stands (points on its collision
+/// boxes' edges, world frame, the base at `base`), the doors' leaves and the walls within its
+/// reach that count. Read once per step; each candidate base pose only moves the points.
+struct ArmSurroundings {
+    edges: Vec<nalgebra::Point3<f64>>,
     base: BasePose,
     doors: Vec<nalgebra::Isometry3<f64>>,
-    walls: &'a [crate::scene::Rect],
+    walls: Vec<crate::scene::Rect>,
 }
 
-impl<'a> ArmSurroundings<'a> {
+/// The spacing (m) of the points on the arm's boxes' edges, and how far (m, in the plane) from
+/// the base a wall may stand and still count: the arm reaches 1.3 m from the base's middle.
+const EDGE_SPACING: f64 = 0.02;
+const WITHIN_REACH: f64 = 1.5;
+
+impl ArmSurroundings {
     /// The arm, the doors and (where `walls`) the walls as they are now.
-    fn of(s: &'a EnvState, walls: bool) -> Option<ArmSurroundings<'a>> {
+    fn of(s: &EnvState, walls: bool) -> Option<ArmSurroundings> {
         let base = s.robot.base_pose(s.data()).ok()?;
-        let mut joints = s.robot.arm_joint_anchors(s.data()).ok()?;
-        joints.push(s.ee_position());
+        let near = |w: &&crate::scene::Rect| w.distance(base.x, base.y) < WITHIN_REACH;
         Some(ArmSurroundings {
-            links: joints.into_iter().map(nalgebra::Point3::from).collect(),
+            edges: s.robot.arm_box_edges(s.data(), EDGE_SPACING).ok()?,
             base,
             doors: doors(s),
-            walls: if walls { &s.apartment.walls[..] } else { &[] },
+            walls: if walls { s.apartment.walls.iter().filter(near).cloned().collect() } else { Vec::new() },
         })
     }
 
@@ -274,17 +266,21 @@ impl<'a> ArmSurroundings<'a> {
     /// `pose`, the arm as it is in the base's frame now.
     fn clearance(&self, pose: BasePose) -> f64 {
         let moved = pose.to_isometry() * self.base.to_isometry().inverse();
-        let links: Vec<nalgebra::Point3<f64>> = self.links.iter().map(|p| moved * p).collect();
-        let to_walls = sampled(&links).map(|p| self.walls.iter().map(|w| w.distance(p.x, p.y)).fold(f64::INFINITY, f64::min));
-        let to_doors = self.doors.iter().map(|door| polyline_to_leaf(door, &links));
-        to_walls.chain(to_doors).fold(f64::INFINITY, f64::min) - LINK_RADIUS
+        let nearest = |p: nalgebra::Point3<f64>| {
+            let to_walls = self.walls.iter().map(|w| w.distance(p.x, p.y));
+            let to_doors = self.doors.iter().map(|door| to_leaf(door, p));
+            to_walls.chain(to_doors).fold(f64::INFINITY, f64::min)
+        };
+        self.edges.iter().map(|p| nearest(moved * p)).fold(f64::INFINITY, f64::min)
     }
 }
 
 /// Whether an arm reaching straight from `from` to `to` (world frame) would pass within a
 /// link's thickness of a door's leaf.
 fn line_meets_door(s: &EnvState, from: Vector3<f64>, to: Vector3<f64>) -> bool {
-    doors(s).iter().any(|door| polyline_to_leaf(door, &[from.into(), to.into()]) < LINK_RADIUS)
+    let samples = ((to - from).norm() / 0.02).ceil().max(1.0) as usize;
+    let along = |i: usize| nalgebra::Point3::from(from + (to - from) * (i as f64 / samples as f64));
+    doors(s).iter().any(|door| (0..=samples).any(|i| to_leaf(door, along(i)) < LINK_RADIUS))
 }
 
 /// Keeps the arm off the doors' leaves and off the walls while the base moves. A base command

@@ -52,9 +52,8 @@ const SHELF_ABOVE: f64 = 0.03;
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
-/// The object at the hand reaches out from its centre its half height times this (a box turned
-/// with the hand reaches its corners, a quarter farther for the cracker box), plus this (m).
-const HELD_TILT: f64 = 1.25;
+/// The object at the hand keeps this far (m) off the shelf's walls and what is above, beyond
+/// its shape.
 const HELD_MARGIN: f64 = 0.01;
 /// A fridge shelf's receptacle stops this far (m) short of the side walls (`scene/furniture.rs`).
 const WALL_GAP: f64 = 0.03;
@@ -149,15 +148,17 @@ impl Shelf {
         let target = s.grasp.objects.get(s.target)?.body;
         let above = s.data().ray(&aim, &Vector3::z(), target).unwrap_or(f64::INFINITY);
         let floor = receptacle.surface_center().z;
-        // The object stands on the shelf (or will): its centre is its half height above it.
-        let half_height = (s.goal.z - floor).max(0.0);
+        // The object keeps its orientation in the gripper, its origin at the end-effector.
+        let sideways = self.frame.rotation * Vector3::y();
+        let reach = |direction: Vector3<f64>| s.data().body_reach_along(target, &direction).ok().flatten().map(|r| r + HELD_MARGIN);
+        let held_reach = [reach(Vector3::z())?, reach(sideways)?, reach(-sideways)?];
         Some(ShelfSpace {
             frame: self.frame,
             front: FRIDGE_FRONT,
             half_width: receptacle.shape.half_extents.y + WALL_GAP,
             floor,
             ceiling: aim.z + above,
-            held_reach: half_height * HELD_TILT + HELD_MARGIN,
+            held_reach,
         })
     }
 

@@ -23,10 +23,17 @@ const LIFT: usize = 1;
 const ELBOW: usize = 3;
 const WRIST: usize = 5;
 
-/// How far (m) each part of the arm keeps off the shelves and walls: the upper arm, forearm and
-/// wrist (links about 0.05 m in radius), the gripper (0.04 m high, 0.063 m wide).
+/// How far (m) each part of the arm keeps off the shelves and walls, about 1.3 cm to spare
+/// beyond its collision boxes (`robots/fetch/fetch.urdf`): in the arm's plane, above and below
+/// (the upper arm, forearm and wrist are 0.104 m thick, the gripper 0.08 m), and to each side of
+/// the plane, left and right, where the boxes stand off it unevenly (the forearm's reaches
+/// 0.087 m to the right; the gripper is 0.126 m wide).
 const LINK_CLEARANCE: f64 = 0.065;
 const HAND_CLEARANCE: f64 = 0.045;
+const UPPER_ARM_SIDES: [f64; 2] = [0.084, 0.084];
+const FOREARM_SIDES: [f64; 2] = [0.084, 0.1];
+const WRIST_SIDES: [f64; 2] = [0.08, 0.067];
+const HAND_SIDES: [f64; 2] = [0.076, 0.076];
 /// The wrist's links (wrist flex to roll, m), as thick as the forearm; the gripper beyond.
 const WRIST_LENGTH: f64 = 0.14;
 /// The end-effector lies this far (m) beyond the fingertips: the hand's check stops short by it.
@@ -146,8 +153,9 @@ pub struct ShelfSpace {
     pub half_width: f64,
     pub floor: f64,
     pub ceiling: f64,
-    /// How far (m) the object at the end-effector (to be grasped, or held) reaches out from it.
-    pub held_reach: f64,
+    /// How far (m) the object at the end-effector (to be grasped, or held: it keeps its
+    /// orientation) reaches out from it: up, and to the frame's +y and -y.
+    pub held_reach: [f64; 3],
 }
 
 /// How to reach the aim: the arm's posture, and the base's distance from the aim (in the plane,
@@ -233,23 +241,32 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     // its reach off what is above (turned with the hand, a box's corner rises) and off the
     // side walls.
     let wrist = WRIST_LENGTH / arm.links[2];
-    let parts = [(0, LINK_CLEARANCE, 0.0, 1.0), (1, LINK_CLEARANCE, 0.0, 1.0), (2, LINK_CLEARANCE, 0.0, wrist), (2, HAND_CLEARANCE, wrist, 1.0 - PAST_FINGERTIPS / arm.links[2])];
-    let samples_of = |&(i, clearance, from, to): &(usize, f64, f64, f64)| {
+    let parts = [
+        (0, LINK_CLEARANCE, UPPER_ARM_SIDES, 0.0, 1.0),
+        (1, LINK_CLEARANCE, FOREARM_SIDES, 0.0, 1.0),
+        (2, LINK_CLEARANCE, WRIST_SIDES, 0.0, wrist),
+        (2, HAND_CLEARANCE, HAND_SIDES, wrist, 1.0 - PAST_FINGERTIPS / arm.links[2]),
+    ];
+    // The arm's left (the flex joints' axes, the rolls at zero), in the shelf's frame.
+    let left = shelf.frame.inverse_transform_vector(&(base * Vector3::new(-pan.sin(), pan.cos(), 0.0)));
+    let samples_of = |&(i, clearance, sides, from, to): &(usize, f64, [f64; 2], f64, f64)| {
         let samples = (arm.links[i] * (to - from) / 0.02).ceil().max(1.0) as usize;
-        (0..=samples).map(move |k| (i, [clearance; 3], from + k as f64 / samples as f64 * (to - from)))
+        (0..=samples).map(move |k| (i, [clearance; 2], sides, left, from + k as f64 / samples as f64 * (to - from)))
     };
-    let held = std::iter::once((2, [shelf.held_reach, 0.0, shelf.held_reach], 1.0));
-    for (i, [above, below, beside], t) in parts.iter().flat_map(samples_of).chain(held) {
+    let [up, to_plus_y, to_minus_y] = shelf.held_reach;
+    let held = std::iter::once((2, [up, 0.0], [to_plus_y, to_minus_y], Vector3::y(), 1.0));
+    for (i, [above, below], [to_left, to_right], left, t) in parts.iter().flat_map(samples_of).chain(held) {
         let (from, to) = (points[i], points[i + 1]);
         let (r, z) = (from[0] + (to[0] - from[0]) * t, from[1] + (to[1] - from[1]) * t);
         let in_base = Point3::new(arm.pan_axis[0] + r * pan.cos(), arm.pan_axis[1] + r * pan.sin(), z);
         let local = shelf.frame.inverse_transform_point(&(base * in_base));
         let inside = shelf.front - local.x;
-        if inside + above.max(beside) <= 0.0 {
+        if inside + above.max(to_left).max(to_right) <= 0.0 {
             continue;
         }
         let between = local.z - below >= shelf.floor && local.z + above <= shelf.ceiling;
-        if !between || local.y.abs() + beside > shelf.half_width {
+        let beside_walls = [local + left * to_left, local - left * to_right].iter().all(|side| side.y.abs() <= shelf.half_width);
+        if !between || !beside_walls {
             return None;
         }
         deepest = deepest.max(inside);
