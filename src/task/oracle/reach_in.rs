@@ -43,6 +43,8 @@ const FRONT_MARGIN: f64 = 0.03;
 /// The hand pitches (rad, down positive) tried, and the stance distances' spacing (m).
 const PITCHES: [f64; 10] = [-0.3, -0.2, -0.1, 0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
 const STANCE_STEP: f64 = 0.025;
+/// The farthest (m) the base backs up along its line for a reach.
+const MAX_BACK_UP: f64 = 0.5;
 /// The base's speed (m per control step) at full command, with which it carries the posed arm
 /// in and out.
 const DRIVE_PER_STEP: f64 = 0.05;
@@ -173,8 +175,8 @@ pub struct ReachPlan {
 }
 
 /// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
-/// over the stances from where it stands in (as far as the grid lets it drive, every
-/// [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
+/// over the stances from where it stands in and out (as far as the grid lets it drive in, up
+/// to [`MAX_BACK_UP`] out, every [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
 /// the arm (from `q_now`) and drive to the entry, in, out and the arm back to its rest pose;
 /// clear with the hand at the aim and `lift` above it. `keep`: only this pitch and elbow (a plan
 /// made again as the base moves keeps its shape, rather than drifting with the arm's posture
@@ -186,10 +188,18 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
     let heading = dy.atan2(dx);
     let (cos, sin) = (heading.cos(), heading.sin());
     let mut stances = vec![now];
+    let free = |d: f64| grid.is_free(aim.x - d * cos, aim.y - d * sin);
     let mut d = now - STANCE_STEP;
-    while d > 0.0 && grid.is_free(aim.x - d * cos, aim.y - d * sin) {
+    while d > 0.0 && free(d) {
         stances.push(d);
         d -= STANCE_STEP;
+    }
+    // Backing up first may make for a quicker reach: a base standing close in has room only for
+    // postures far from the tucked arm.
+    let mut d = now + STANCE_STEP;
+    while d <= now + MAX_BACK_UP && free(d) {
+        stances.push(d);
+        d += STANCE_STEP;
     }
     let mut best: Option<(ReachPlan, f64)> = None;
     for &stance in &stances {
