@@ -294,16 +294,14 @@ fn the_fridge_pick_oracle_keeps_the_arms_collision_boxes_off_walls() {
     }
 }
 
-#[test]
-fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
+/// Runs the fridge-shelf Pick's oracle (state sensors only) from each of `seeds` and asserts
+/// that it succeeds.
+fn fridge_pick_oracle_succeeds_from(seeds: &[u64]) {
     use m3::task::oracle::Oracle;
-    // Starts whose nearest stance cells in front of the fridge had no clear planar reach (the
-    // forearm's line to the object met a side wall): the oracle stood there and ran out of time
-    // until it drove only to cells with a reach (BENCHMARKS.md, "Skill oracles").
     let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
     config.observation.sensors = vec![Sensor::ArmJoints, Sensor::Holding];
     let mut env = RearrangeEnv::new(config.clone()).unwrap();
-    for seed in [22, 62] {
+    for &seed in seeds {
         env.reset(Some(seed)).unwrap();
         let mut oracle = Oracle::for_config(&config);
         let result = loop {
@@ -314,6 +312,23 @@ fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
         };
         assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
     }
+}
+
+#[test]
+fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
+    // Starts whose nearest stance cells in front of the fridge had no clear planar reach (the
+    // forearm's line to the object met a side wall): the oracle stood there and ran out of time
+    // until it drove only to cells with a reach (BENCHMARKS.md, "Skill oracles").
+    fridge_pick_oracle_succeeds_from(&[22, 62]);
+}
+
+#[test]
+fn the_fridge_pick_oracle_backs_up_for_a_quicker_reach_and_drives_in_only_facing_the_object() {
+    // Start 88: standing close in, only the other elbow had a clear reach (90 steps of posing
+    // from the tuck) until stances behind the base were planned over too. Start 55: the arm
+    // guard turned the base away, and the inverse-kinematics reach drove it off, away from the
+    // fridge, until it drove only facing the object (BENCHMARKS.md, "Skill oracles").
+    fridge_pick_oracle_succeeds_from(&[88, 55]);
 }
 
 #[test]

@@ -499,11 +499,17 @@ impl PickPlaceOracle {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
+        // Drive closer only facing the aim: a base the guard turned away would drive off.
         let far = (aim.x - base.x).hypot(aim.y - base.y) > SHELF_REACH;
-        let drive = [if self.mobile() && far { SHELF_DRIVE } else { 0.0 }, 0.0];
+        let facing = wrap_angle((aim.y - base.y).atan2(aim.x - base.x) - base.yaw);
+        let drive = match (self.mobile() && far, facing.abs() < FACING) {
+            (true, true) => [SHELF_DRIVE, 0.0],
+            (true, false) => [0.0, (facing * 2.0).clamp(-1.0, 1.0) as f32],
+            (false, _) => [0.0, 0.0],
+        };
         let from = carried_by_base(s, self.base_scale, drive);
         action = reach_pointing(s, aim - from, inward).unwrap_or(action);
-        action[0] = drive[0];
+        [action[0], action[1]] = drive;
         action
     }
 
