@@ -176,8 +176,9 @@ pub struct ReachPlan {
 
 /// The quickest clear reach at `aim` for a base on the line from `base` to the aim, facing it:
 /// over the stances from where it stands in and out (as far as the grid lets it drive in, up
-/// to [`MAX_BACK_UP`] out, every [`STANCE_STEP`]), the hand's pitches and both elbows, the one with the fewest steps to pose
-/// the arm (from `q_now`) and drive to the entry, in, out and the arm back to its rest pose;
+/// to [`MAX_BACK_UP`] out, every [`STANCE_STEP`]), the hand's pitches and both elbows, the one
+/// with the fewest steps to pose the arm (from `q_now`) and drive to the entry, in, out and the
+/// arm back to its rest pose;
 /// clear with the hand at the aim and `lift` above it. `keep`: only this pitch and elbow (a plan
 /// made again as the base moves keeps its shape, rather than drifting with the arm's posture
 /// in the cost).
@@ -246,10 +247,10 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     let points = arm.points([posture[LIFT], posture[ELBOW], posture[WRIST]]);
     let base = pose.to_isometry();
     let mut deepest = 0.0f64;
-    // The links and the hand to its fingertips (sampled every 2 cm), each kept its clearance off
-    // everything; the object at the end-effector, which stands on the shelf at the aim, kept
-    // its reach off what is above (turned with the hand, a box's corner rises) and off the
-    // side walls.
+    // The links and the hand to its fingertips (sampled every 2 cm), each kept its clearance
+    // off the shelves and, to each side of the arm's plane, off the side walls; the object at
+    // the end-effector, which stands on the shelf at the aim, kept its reach (its own shape, in
+    // the orientation it keeps) off what is above and off the side walls.
     let wrist = WRIST_LENGTH / arm.links[2];
     let parts = [
         (0, LINK_CLEARANCE, UPPER_ARM_SIDES, 0.0, 1.0),
