@@ -236,5 +236,8 @@ fn a_bodys_reach_along_a_direction_follows_its_geoms_shapes_and_orientation() {
     let diagonal = std::f64::consts::FRAC_1_SQRT_2;
     assert!((reach(diagonal, diagonal, 0.0) - (0.3 + 0.1) * diagonal).abs() < 1e-9, "the box's corner");
     assert_eq!(data.body_reach_along(model.body_id("empty").unwrap(), &nalgebra::Vector3::x()).unwrap(), None);
-    assert!(data.body_reach_along(999, &nalgebra::Vector3::x()).is_err(), "an unknown body is an error");
+    for error in [data.body_reach_along(999, &nalgebra::Vector3::x()).map(|_| ()), model.geom_shape(999).map(|_| ()), model.body_parent(999).map(|_| ())] {
+        let text = error.expect_err("an unknown id is an error").to_string();
+        assert!(text.contains("999") && !text.contains('\n'), "one line naming the id: {text}");
+    }
 }
