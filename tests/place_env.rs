@@ -1,6 +1,8 @@
 //! The Place subtask: it starts holding, pays for carrying the object toward its goal, fails on a
 //! release away from the goal, and cannot grasp again.
 
+mod common;
+
 use m3::task::{EnvConfig, RearrangeEnv};
 
 fn env() -> RearrangeEnv {
@@ -75,4 +77,18 @@ fn a_release_at_the_goal_places_and_place_cannot_grasp_again() {
     grasp[9] = 1.0;
     env.step(&grasp).unwrap();
     assert!(env.state().unwrap().grasp.held().is_none(), "Place cannot grasp again");
+}
+
+#[test]
+fn the_fridge_place_oracle_poses_the_arm_on_its_way_in_wherever_that_is_checked_clear() {
+    // Starts 24 and 81 ran out of time: the base stood still while the arm posed for the planar
+    // reach (20-30 steps in the starts traced), then drove in. Start 51: an unchecked posture on
+    // the way to the planned one (the joints do not all arrive together) met the fridge. The arm
+    // now poses while the base turns, backs up or drives to the entry, each step checked clear
+    // of the fridge (BENCHMARKS.md, "Skill oracles").
+    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
+    for seed in [24, 81, 51] {
+        let result = common::run_oracle(&mut env, seed);
+        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
+    }
 }

@@ -11,9 +11,10 @@
 //! A fridge shelf has a shelf above it, and the arm's rest pose holds the forearm at the top
 //! shelf's height 0.56 m ahead of the base. The mobile variants reach in with the planar arm
 //! (`reach_in`): from wherever the line to the object meets the fridge's front nearly square and
-//! a clear posture reaches it, the base backs up to where the posed arm is all outside, the arm
-//! poses there (the rolls at zero, the hand pitched level or a little down), the base drives it
-//! in level, the gripper grasps or releases, the hand lifts 3 cm and the base backs it out, the
+//! a clear posture reaches it, the arm poses (the rolls at zero, the hand pitched level or a
+//! little down) while the base turns to face the object and backs up or drives to where the
+//! posed arm is all outside, each step of the posing checked clear of the fridge; the base
+//! drives the arm in level, the gripper grasps or releases, the hand lifts 3 cm and the base backs it out, the
 //! arm folding toward the rest position wherever that stays clear. Until then the base heads
 //! for a stance 0.8–1.0 m off the front, across from the object, the arm tucked. The stationary variants line
 //! the hand up 10 cm outside the front, pointing in and 0.5 rad down, and go straight in by
@@ -65,6 +66,8 @@ const MAX_OBLIQUE: f64 = 0.5;
 /// The planar arm counts as posed once its PD targets are its posture and its joints within
 /// this (rad) of it (an arm held out sags a few hundredths under the PD loop).
 const POSED: f64 = 0.1;
+/// The headings (rad apart) at which a turn's sweep of the arm is checked.
+const SWEEP_STEP: f64 = 0.05;
 /// How far (m) short of its planned stance the base may stop driving in.
 const AT_STANCE: f64 = 0.005;
 /// The tucked arm on the way to a fridge shelf: the end-effector here (base frame, m) and the
@@ -207,8 +210,8 @@ pub struct PickPlaceOracle {
     /// stands at its entry; `Some(None)` once the base has come to the fridge without one (it
     /// reaches in by inverse kinematics then).
     reach_in: Option<Option<ReachPlan>>,
-    /// The planar arm has been posed at the entry: the base carries it in.
-    posed: bool,
+    /// The base carries the planar arm in from its entry, the arm posed or posing on the way.
+    driving_in: bool,
     /// The fridge shelf the work was at, as of the last step before the grasp or release.
     worked_shelf: Option<Shelf>,
     /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
@@ -239,7 +242,7 @@ impl PickPlaceOracle {
             lifted: false,
             lift_steps: 0,
             reach_in: None,
-            posed: false,
+            driving_in: false,
             worked_shelf: None,
             leave_steps: 0,
             left_shelf: false,
@@ -375,8 +378,7 @@ impl PickPlaceOracle {
         let next_base = crate::robot::move_base(base, -self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).pose;
         if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
             let fold = toward_pose_targets(s, &rest);
-            let next: [f64; 7] = std::array::from_fn(|j| targets[j] + f64::from(fold[2 + j]) * crate::task::action::ARM_SCALE);
-            if reach_in::is_clear(&arm, &plan.space, next_base, &next) {
+            if reach_in::is_clear(&arm, &plan.space, next_base, &targets_after(&targets, &fold)) {
                 action[2..9].copy_from_slice(&fold[2..9]);
             }
         }
@@ -409,7 +411,7 @@ impl PickPlaceOracle {
             // would chase a posture that its own motion moves (the cost counts its steps).
             let aim = self.shelf_aim(object);
             let at_entry = self.planar().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
-            if !self.posed && !at_entry && !matches!(self.reach_in, Some(None)) {
+            if !self.driving_in && !at_entry && !matches!(self.reach_in, Some(None)) {
                 self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
             }
             if let Some(plan) = self.planar().cloned() {
@@ -539,8 +541,9 @@ impl PickPlaceOracle {
     }
 
     /// At a fridge shelf, the planar arm's reach: pose the arm (the base facing the aim and
-    /// backing up to the entry if it stands closer), drive it in level to the stance (the arm
-    /// finishing the reach should the grid stop the base short), grasp or release.
+    /// backing up to the entry if it stands closer, or driving to it from farther out; the
+    /// posing on the way wherever each step is checked clear), drive it in level to the stance
+    /// (the arm finishing the reach should the grid stop the base short), grasp or release.
     fn reach_planar(&mut self, s: &EnvState, plan: &ReachPlan, base: crate::robot::BasePose, aim: Vector3<f64>) -> [f32; ACTION_DIM] {
         self.hovered = true;
         let ee = s.ee_position();
@@ -560,25 +563,63 @@ impl PickPlaceOracle {
         let outside = distance >= plan.entry - AT_STANCE;
         let targets = s.robot.arm_targets(s.data());
         let near = |now: &[f64], within: f64| now.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < within);
-        self.posed |= outside && near(&targets, 1e-3) && near(&q, POSED);
-        if !self.posed {
-            // Back up to the entry (once facing the aim), then pose the arm there: an arm posed
-            // closer in would meet the fridge's front.
-            if outside {
-                action = toward_pose_targets(s, &plan.posture);
+        let posed = near(&targets, 1e-3) && near(&q, POSED);
+        let pose = toward_pose_targets(s, &plan.posture);
+        let next = targets_after(&targets, &pose);
+        let now: [f64; 7] = std::array::from_fn(|j| q[j]);
+        let arm = PlanarArm::measure(s);
+        // Whether the arm posing on (its next targets, and its joints as they lag behind) is
+        // checked clear with the base at `pose`.
+        let clear_at = |pose: crate::robot::BasePose| arm.as_ref().is_some_and(|arm| [&next, &now].iter().all(|p| reach_in::is_clear(arm, &plan.space, pose, p)));
+        let after = |linear: f64| crate::robot::move_base(base, linear * self.base_scale, facing * self.base_scale, crate::task::state::CONTROL_DT, &s.grid).pose;
+        let turned = facing.abs() < FACING_TO_BACK;
+        let drive_in = ((distance - plan.stance) / per_step).clamp(0.0, 1.0);
+        // From the entry or farther out, facing the aim, the base drives in once the arm is
+        // posed, or while it poses wherever that is checked clear.
+        self.driving_in |= outside && turned && (posed || clear_at(after(drive_in)));
+        if !self.driving_in {
+            // Back up to the entry (once facing the aim), posing the arm: posed closer in, it
+            // would meet the fridge's front. Each step of the posing is checked (the joints do
+            // not all arrive together: a posture on the way may reach farther than the planned
+            // one): backing up, at the base's next pose, backing on where it is not clear;
+            // turning in place, at every heading left of the turn (checked at the next one
+            // alone, a turn with the arm half posed and then held swept the gripper into the
+            // fridge's front).
+            if !turned {
+                let headings = (turn.abs() / SWEEP_STEP).ceil().max(1.0);
+                if (0..=headings as usize).all(|k| clear_at(crate::robot::BasePose::new(base.x, base.y, base.yaw + turn * k as f64 / headings))) {
+                    action = pose;
+                }
+                action[1] = facing as f32;
+                return action;
             }
-            let turned = facing.abs() < FACING_TO_BACK;
-            action[0] = if turned { ((distance - plan.entry).min(0.0) / per_step).max(-1.0) as f32 } else { 0.0 };
+            let to_entry = ((distance - plan.entry).min(0.0) / per_step).max(-1.0);
+            let linear = [to_entry, -1.0].into_iter().find(|&linear| clear_at(after(linear)));
+            if linear.is_some() {
+                action = pose;
+            }
+            action[0] = linear.unwrap_or(to_entry) as f32;
             action[1] = facing as f32;
             return action;
         }
-        let linear = ((distance - plan.stance) / per_step).clamp(0.0, 1.0);
-        let blocked = crate::robot::move_base(base, linear * self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).blocked;
-        if distance <= plan.stance + AT_STANCE || blocked {
+        let blocked = crate::robot::move_base(base, drive_in * self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).blocked;
+        // At the stance (or stopped short by the grid), the inverse kinematics finishes the
+        // reach from the posed arm.
+        let at_stance = distance <= plan.stance + AT_STANCE || blocked;
+        if at_stance && posed {
             return reach(s, aim - ee).unwrap_or(action);
         }
-        action = toward_pose_targets(s, &plan.posture);
-        action[0] = linear as f32;
+        // The arm still posing: on to the entry where that is checked clear (past it, an arm
+        // not yet posed would have to wait inside, or back out again), else posing where the
+        // base stands, else the arm held and the base backing up.
+        let to_entry = ((distance - plan.entry) / per_step).clamp(0.0, 1.0);
+        let linear = match (posed, at_stance) {
+            (true, _) => Some(drive_in),
+            (false, true) => Some(0.0).filter(|_| clear_at(base)),
+            (false, false) => [to_entry, 0.0].into_iter().find(|&linear| clear_at(after(linear))),
+        };
+        action = if linear.is_some() { pose } else { action };
+        action[0] = linear.unwrap_or(-1.0) as f32;
         action[1] = facing as f32;
         action
     }
@@ -666,6 +707,11 @@ fn tucked_at_shelf(s: &EnvState, mut base_action: [f32; ACTION_DIM]) -> [f32; AC
         base_action[2..9].copy_from_slice(&toward_pose_targets(s, &tuck)[2..9]);
     }
     base_action
+}
+
+/// The arm's PD targets once `action`'s arm part is added to `targets`.
+fn targets_after(targets: &[f64], action: &[f32; ACTION_DIM]) -> [f64; 7] {
+    std::array::from_fn(|j| targets[j] + f64::from(action[2 + j]) * crate::task::action::ARM_SCALE)
 }
 
 /// The grid to plan the base's way on at an open drawer: the environment's, with the drawer in
