@@ -14,8 +14,8 @@
 //! a clear posture reaches it, the arm poses (the rolls at zero, the hand pitched level or a
 //! little down) while the base turns to face the object and backs up or drives to where the
 //! posed arm is all outside, each step of the posing checked clear of the fridge; the base
-//! drives the arm in level, the gripper grasps or releases, the hand lifts 3 cm and the base backs it out, the
-//! arm folding toward the rest position wherever that stays clear. Until then the base heads
+//! drives the arm in level, the gripper grasps or releases, the hand lifts 3 cm and the base
+//! backs it out, the arm folding toward the rest position wherever that stays clear. Until then the base heads
 //! for a stance 0.8–1.0 m off the front, across from the object, the arm tucked. The stationary variants line
 //! the hand up 10 cm outside the front, pointing in and 0.5 rad down, and go straight in by
 //! inverse kinematics; they grasp within 10 cm (going on would push the object along the
@@ -572,6 +572,14 @@ impl PickPlaceOracle {
         // checked clear with the base at `pose`.
         let clear_at = |pose: crate::robot::BasePose| arm.as_ref().is_some_and(|arm| [&next, &now].iter().all(|p| reach_in::is_clear(arm, &plan.space, pose, p)));
         let after = |linear: f64| crate::robot::move_base(base, linear * self.base_scale, facing * self.base_scale, crate::task::state::CONTROL_DT, &s.grid).pose;
+        // The base command `linear` (else `otherwise`, the arm held) and the turn to face the
+        // aim, the arm posing on where `linear` is given.
+        let command = |linear: Option<f64>, otherwise: f64| {
+            let mut action = if linear.is_some() { pose } else { [0.0f32; ACTION_DIM] };
+            action[0] = linear.unwrap_or(otherwise) as f32;
+            action[1] = facing as f32;
+            action
+        };
         let turned = facing.abs() < FACING_TO_BACK;
         let drive_in = ((distance - plan.stance) / per_step).clamp(0.0, 1.0);
         // From the entry or farther out, facing the aim, the base drives in once the arm is
@@ -587,20 +595,11 @@ impl PickPlaceOracle {
             // fridge's front).
             if !turned {
                 let headings = (turn.abs() / SWEEP_STEP).ceil().max(1.0);
-                if (0..=headings as usize).all(|k| clear_at(crate::robot::BasePose::new(base.x, base.y, base.yaw + turn * k as f64 / headings))) {
-                    action = pose;
-                }
-                action[1] = facing as f32;
-                return action;
+                let swept_clear = (0..=headings as usize).all(|k| clear_at(crate::robot::BasePose::new(base.x, base.y, base.yaw + turn * k as f64 / headings)));
+                return command(Some(0.0).filter(|_| swept_clear), 0.0);
             }
             let to_entry = ((distance - plan.entry).min(0.0) / per_step).max(-1.0);
-            let linear = [to_entry, -1.0].into_iter().find(|&linear| clear_at(after(linear)));
-            if linear.is_some() {
-                action = pose;
-            }
-            action[0] = linear.unwrap_or(to_entry) as f32;
-            action[1] = facing as f32;
-            return action;
+            return command([to_entry, -1.0].into_iter().find(|&linear| clear_at(after(linear))), to_entry);
         }
         let blocked = crate::robot::move_base(base, drive_in * self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).blocked;
         // At the stance (or stopped short by the grid), the inverse kinematics finishes the
@@ -618,10 +617,7 @@ impl PickPlaceOracle {
             (false, true) => Some(0.0).filter(|_| clear_at(base)),
             (false, false) => [to_entry, 0.0].into_iter().find(|&linear| clear_at(after(linear))),
         };
-        action = if linear.is_some() { pose } else { action };
-        action[0] = linear.unwrap_or(-1.0) as f32;
-        action[1] = facing as f32;
-        action
+        command(linear, -1.0)
     }
 
     /// The cells the base should stand on and their field: in front of the fridge across from
