@@ -146,6 +146,25 @@ fn picking_a_wrong_object_fails_the_episode() {
 }
 
 #[test]
+fn the_state_tells_whether_a_grasp_would_take_the_target() {
+    let mut env = state_env(200);
+    let mut grasp = STILL;
+    grasp[9] = 1.0;
+    env.reset(Some(5)).unwrap();
+    let wrong = (0..env.state().unwrap().grasp.objects.len()).find(|&i| i != env.state().unwrap().target).unwrap();
+    put_at_gripper(&mut env, wrong);
+    assert!(!env.state().unwrap().grasp_takes_target());
+    env.step(&grasp).unwrap();
+    assert_eq!(env.state().unwrap().grasp.held_object(), Some(wrong));
+    env.reset(Some(5)).unwrap();
+    let target = env.state().unwrap().target;
+    put_at_gripper(&mut env, target);
+    assert!(env.state().unwrap().grasp_takes_target());
+    env.step(&grasp).unwrap();
+    assert!(env.state().unwrap().holding_target());
+}
+
+#[test]
 fn the_time_limit_truncates_without_terminating() {
     let mut env = state_env(3);
     env.reset(Some(6)).unwrap();
@@ -332,6 +351,14 @@ fn the_fridge_pick_oracle_backs_up_for_a_quicker_reach_and_drives_in_only_facing
 }
 
 #[test]
+fn the_fridge_pick_oracle_grasps_only_where_the_grasp_takes_the_target() {
+    // Starts 43 and 91: 10 cm short of the target, where the oracle closes the gripper (going
+    // on pushes the object along the shelf), a neighbour lay nearer the hand, and the grasp
+    // took it, until the oracle drove on to where the grasp takes the target (BENCHMARKS.md).
+    fridge_pick_oracle_succeeds_from(&[43, 91]);
+}
+
+#[test]
 fn the_end_effector_starts_near_rest_with_clipped_noise() {
     let mut env = state_env(200);
     let mut offsets = Vec::new();
@@ -365,4 +392,22 @@ fn the_laser_measures_the_distance_to_a_wall() {
     let ahead = obs.state[1] * 10.0;
     assert!((ahead - (1.5 - 0.235)).abs() < 0.01, "the beam ahead reads {ahead} m");
     assert!(obs.state.iter().all(|r| (0.0..=1.0).contains(r)));
+}
+
+#[test]
+fn run_oracle_into_a_closed_pipe_ends_with_a_one_line_error() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_run-oracle"))
+        .args(["configs/skills/pick_mobile.toml", "--runs", "1", "--list"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // As `run-oracle --list | head -0` would: the reader gone before the first line.
+    drop(child.stdout.take());
+    let output = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(!output.status.success());
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(stderr.trim_end().lines().last().is_some_and(|l| l.starts_with("error: ") && l.contains("Broken pipe")), "{stderr}");
 }

@@ -92,3 +92,24 @@ fn the_fridge_place_oracle_poses_the_arm_on_its_way_in_wherever_that_is_checked_
         assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
     }
 }
+
+#[test]
+fn a_fridge_place_that_starts_with_the_arm_at_the_fridges_front_backs_it_straight_out_first() {
+    // Start 54: the rest-pose forearm reached past the fridge's front, and the oracle's first
+    // turn swept it into the top shelf's edge at step 3 (24832 N). Start 27 ran out of time and
+    // 47 and 59 met the fridge before the back-up (BENCHMARKS.md, "Skill oracles").
+    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
+    env.reset(Some(54)).unwrap();
+    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
+    let mut action = oracle.act(env.state().unwrap());
+    assert!(action[0] < 0.0 && action[1] == 0.0, "backs straight: {:?}", &action[..2]);
+    for _ in 0..10 {
+        env.step(&action).unwrap();
+        action = oracle.act(env.state().unwrap());
+    }
+    assert_eq!(env.state().unwrap().accumulated_force, 0.0);
+    for seed in [27, 47, 59] {
+        let result = common::run_oracle(&mut env, seed);
+        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
+    }
+}

@@ -48,13 +48,13 @@ fn run(args: &Args) -> m3::cli::Outcome {
             write_episodes(&path, &episodes)?;
             bar.finish_and_clear();
             let (sampled, rejected) = stats.receptacles.values().fold((0, 0), |(s, r), &(a, b)| (s + a, r + b));
-            println!(
+            m3::cli::print_line(&format!(
                 "{} / {}: {} episodes in {:.1} s ({} settling runs, {} diverged; {} placements simulated, {:.1}% rejected after settling, {} refused before) -> {}",
                 task.name(), split.name(), episodes.len(), start.elapsed().as_secs_f64(), stats.settle_rounds, stats.diverged,
                 sampled, 100.0 * rejected as f64 / sampled.max(1) as f64, stats.refused.values().sum::<usize>(), path.display()
-            );
+            ))?;
             for (receptacle, (s, r)) in &stats.receptacles {
-                println!("    {receptacle:20} {s:5} simulated, {r:4} rejected ({:.1}%), {:4} refused", 100.0 * *r as f64 / (*s).max(1) as f64, stats.refused.get(receptacle).unwrap_or(&0));
+                m3::cli::print_line(&format!("    {receptacle:20} {s:5} simulated, {r:4} rejected ({:.1}%), {:4} refused", 100.0 * *r as f64 / (*s).max(1) as f64, stats.refused.get(receptacle).unwrap_or(&0)))?;
             }
         }
     }

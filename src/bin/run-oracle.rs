@@ -48,7 +48,7 @@ fn run(args: &Args) -> m3::cli::Outcome {
                     (false, None) => "time limit".to_string(),
                 };
                 if args.list {
-                    bar.suspend(|| println!("seed {} {ending} {}", args.seed + i as u64, env.state().map_or(0, |s| s.steps)));
+                    bar.suspend(|| m3::cli::print_line(&format!("seed {} {ending} {}", args.seed + i as u64, env.state().map_or(0, |s| s.steps))))?;
                 }
                 successes += usize::from(result.info.success);
                 *endings.entry(ending).or_default() += 1;

@@ -195,7 +195,23 @@ impl Grasp {
     /// Grasps the closest object (its origin) or handle (its site) within [`GRASP_RANGE`] of
     /// `end_effector`; returns what, or `None` when nothing is in range.
     pub fn grasp(&mut self, data: &mut Data, end_effector: &Isometry3<f64>) -> Result<Option<Grip>, MujocoError> {
-        let ee = end_effector.translation.vector;
+        let Some(grip) = self.closest_in_range(data, end_effector.translation.vector)? else { return Ok(None) };
+        match grip {
+            Grip::Object(index) => self.attach(index, data, end_effector)?,
+            Grip::Handle(index) => {
+                let handle = self.handles[index];
+                let joint = handle.position(data);
+                self.held = Some(Held::Handle { index, joint, end_effector: end_effector.translation.vector, step_start: joint });
+                self.letting_go = None;
+                set_held_body(data, Some(handle.body));
+            }
+        }
+        Ok(Some(grip))
+    }
+
+    /// What [`Grasp::grasp`] would take with the end-effector at `ee`: the closest object or
+    /// handle within [`GRASP_RANGE`].
+    pub fn closest_in_range(&self, data: &Data, ee: Vector3<f64>) -> Result<Option<Grip>, MujocoError> {
         let mut best: Option<(Grip, f64)> = None;
         let mut consider = |grip: Grip, position: Vector3<f64>| {
             let d = (position - ee).norm();
@@ -209,18 +225,7 @@ impl Grasp {
         for (i, handle) in self.handles.iter().enumerate() {
             consider(Grip::Handle(i), handle.handle_position(data));
         }
-        let Some((grip, _)) = best else { return Ok(None) };
-        match grip {
-            Grip::Object(index) => self.attach(index, data, end_effector)?,
-            Grip::Handle(index) => {
-                let handle = self.handles[index];
-                let joint = handle.position(data);
-                self.held = Some(Held::Handle { index, joint, end_effector: ee, step_start: joint });
-                self.letting_go = None;
-                set_held_body(data, Some(handle.body));
-            }
-        }
-        Ok(Some(grip))
+        Ok(best.map(|(grip, _)| grip))
     }
 
     /// Puts object `index` in the gripper, whatever its distance (a skill that starts holding).

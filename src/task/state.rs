@@ -245,6 +245,12 @@ impl EnvState {
         self.grasp.held() == Some(Grip::Object(self.target))
     }
 
+    /// Whether closing the gripper now would take the target (and not a neighbour nearer the
+    /// hand, or nothing).
+    pub fn grasp_takes_target(&self) -> bool {
+        self.grasp.closest_in_range(&self.scene.data, self.ee_position()).is_ok_and(|g| g == Some(Grip::Object(self.target)))
+    }
+
     pub fn ee_position(&self) -> Vector3<f64> {
         self.robot.end_effector(&self.scene.data).map(|p| p.translation.vector).unwrap_or_default()
     }

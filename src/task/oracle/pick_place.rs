@@ -28,7 +28,7 @@ use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYON
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Articulation, ArticulationKind, Cell, DistanceField, FRIDGE_FRONT, NavGrid};
+use crate::scene::{Articulation, ArticulationKind, Cell, DistanceField, FRIDGE_FRONT, FurnitureKind, NavGrid};
 
 /// Where the base should stand, from the object (m, in the plane): this close, or where the
 /// grid lets it come closest and up to a quarter metre beyond.
@@ -74,6 +74,11 @@ const AT_STANCE: f64 = 0.005;
 /// hand's pitch (rad, down).
 const TUCK: [f64; 3] = [0.46, 0.0, 0.64];
 const TUCK_PITCH: f64 = 1.9;
+/// The spacing (m) of the points on the arm's collision boxes' edges checked against the
+/// fridge, and how far (m) outside its body they must be for a start's first turn: a turn of a
+/// tenth of a radian moves the wrist 5 cm.
+const ARM_EDGE_SPACING: f64 = 0.02;
+const FRONT_MARGIN: f64 = 0.1;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
 /// of an open drawer's walls.
 const SHOULDER_REACH: f64 = 0.2;
@@ -129,6 +134,17 @@ impl Shelf {
     /// Where the gripper points at the shelf: in, and [`SHELF_PITCH`] down.
     fn pointing(&self) -> Vector3<f64> {
         pitched_down(-self.out())
+    }
+
+    /// Whether some of the arm's collision boxes lie inside the fridge's body or within
+    /// [`FRONT_MARGIN`] of it (in the plane).
+    fn has_arm_inside(&self, s: &EnvState) -> bool {
+        let half_width = FurnitureKind::Fridge.footprint()[1];
+        let inside = |p: &nalgebra::Point3<f64>| {
+            let p = self.frame.inverse_transform_point(p);
+            p.x < FRIDGE_FRONT + FRONT_MARGIN && p.y.abs() < half_width + FRONT_MARGIN
+        };
+        s.robot.arm_box_edges(s.data(), ARM_EDGE_SPACING).is_ok_and(|edges| edges.iter().any(inside))
     }
 
     /// How far (m) `p` lies outside the fridge's front (negative inside).
@@ -212,6 +228,9 @@ pub struct PickPlaceOracle {
     reach_in: Option<Option<ReachPlan>>,
     /// The base carries the planar arm in from its entry, the arm posed or posing on the way.
     driving_in: bool,
+    /// At a fridge shelf (mobile): whether the arm has been all outside the fridge's front
+    /// since the start.
+    front_cleared: bool,
     /// The fridge shelf the work was at, as of the last step before the grasp or release.
     worked_shelf: Option<Shelf>,
     /// At a fridge shelf: the steps spent taking the hand out, and whether it is out.
@@ -243,6 +262,7 @@ impl PickPlaceOracle {
             lift_steps: 0,
             reach_in: None,
             driving_in: false,
+            front_cleared: false,
             worked_shelf: None,
             leave_steps: 0,
             left_shelf: false,
@@ -406,6 +426,15 @@ impl PickPlaceOracle {
         self.worked_shelf = Shelf::of(s);
         // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
         if let Some(shelf) = self.worked_shelf.clone().filter(|_| self.mobile()) {
+            // A start with the arm already past the fridge's front backs it straight out: a
+            // turn there sweeps the forearm into a shelf's edge or a side wall.
+            if !self.front_cleared {
+                if shelf.has_arm_inside(s) {
+                    action[0] = -1.0;
+                    return action;
+                }
+                self.front_cleared = true;
+            }
             // Planned again at every step until the base stands at the entry (turning and
             // backing up moved it off the line it planned on); kept from there, or the arm
             // would chase a posture that its own motion moves (the cost counts its steps).
@@ -453,7 +482,7 @@ impl PickPlaceOracle {
         let above = if self.task == OracleTask::Pick { ABOVE } else { PLACE_ABOVE };
         let aim = if self.hovered { object + Vector3::new(0.0, 0.0, above) } else { hover };
         let error = aim - s.ee_position();
-        if self.hovered && error.norm() < CLOSE_ENOUGH {
+        if self.hovered && self.hand_done(s, error.norm(), CLOSE_ENOUGH) {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
@@ -497,7 +526,7 @@ impl PickPlaceOracle {
         // Pick as soon as the object is well within the grasp's reach: going on, the hand would
         // push it along the shelf.
         let grasp_at = if self.task == OracleTask::Pick { SHELF_GRASP } else { CLOSE_ENOUGH };
-        if (aim - ee).norm() < grasp_at {
+        if self.hand_done(s, (aim - ee).norm(), grasp_at) {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
@@ -513,6 +542,14 @@ impl PickPlaceOracle {
         action = reach_pointing(s, aim - from, inward).unwrap_or(action);
         [action[0], action[1]] = drive;
         action
+    }
+
+    /// Whether the hand, `off` its aim, may grasp (Pick) or release (Place): within `within`,
+    /// and for a grasp only where the target is what it would take. A neighbour nearer the hand
+    /// (one beside it on a fridge shelf, the hand 10 cm short of the target) would be taken
+    /// instead; the hand goes on to its aim.
+    fn hand_done(&self, s: &EnvState, off: f64, within: f64) -> bool {
+        off < within && (self.task == OracleTask::Place || s.grasp_takes_target())
     }
 
     /// The planar arm's reach, where the skill reaches in with it.
@@ -549,7 +586,7 @@ impl PickPlaceOracle {
         let ee = s.ee_position();
         let grasp_at = if self.task == OracleTask::Pick { SHELF_GRASP } else { CLOSE_ENOUGH };
         let mut action = [0.0f32; ACTION_DIM];
-        if (aim - ee).norm() < grasp_at {
+        if self.hand_done(s, (aim - ee).norm(), grasp_at) {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
