@@ -113,3 +113,16 @@ fn a_fridge_place_that_starts_with_the_arm_at_the_fridges_front_backs_it_straigh
         assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
     }
 }
+
+#[test]
+fn the_fridge_place_oracle_folds_the_arm_while_backing_out_only_where_the_joints_stay_clear() {
+    // Starts 9, 26 and 93: backing out after the release, the arm folding toward rest where its
+    // next PD targets were checked clear, the joints (lagging behind them, or a step further on)
+    // swung the wrist into the top shelf's underside (21-31 kN). The fold is now checked for the
+    // joints as they stand and two steps of targets ahead (BENCHMARKS.md, "Skill oracles").
+    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
+    for seed in [9, 26, 93] {
+        let result = common::run_oracle(&mut env, seed);
+        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
+    }
+}

@@ -381,7 +381,9 @@ impl PickPlaceOracle {
     /// Takes the planar arm out: lifted to `raised` (the plan's posture solved again for the hand
     /// there, the base standing where the grasp stopped it; on until the hand is halfway up),
     /// then the base backing out at full speed, the arm meanwhile folding toward its rest position
-    /// wherever its next posture at the base's next pose is checked clear.
+    /// wherever, at the base's next pose, the joints as they stand and the next two steps' targets
+    /// are checked clear (the joints lag the targets, and the wrist, checked at the next targets
+    /// alone, met the top shelf's underside).
     fn leave_planar(&mut self, s: &EnvState, plan: &ReachPlan, raised: Vector3<f64>) -> [f32; ACTION_DIM] {
         let targets = s.robot.arm_targets(s.data());
         let mut action = [0.0f32; ACTION_DIM];
@@ -398,7 +400,10 @@ impl PickPlaceOracle {
         let next_base = crate::robot::move_base(base, -self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).pose;
         if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
             let fold = toward_pose_targets(s, &rest);
-            if reach_in::is_clear(&arm, &plan.space, next_base, &targets_after(&targets, &fold)) {
+            let next = targets_after(&targets, &fold);
+            let q = s.robot.arm_positions(s.data());
+            let now: [f64; 7] = std::array::from_fn(|j| q[j]);
+            if [next, targets_after(&next, &fold), now].iter().all(|p| reach_in::is_clear(&arm, &plan.space, next_base, p)) {
                 action[2..9].copy_from_slice(&fold[2..9]);
             }
         }
