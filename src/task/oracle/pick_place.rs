@@ -228,8 +228,8 @@ pub struct PickPlaceOracle {
     reach_in: Option<Option<ReachPlan>>,
     /// The base carries the planar arm in from its entry, the arm posed or posing on the way.
     driving_in: bool,
-    /// At a fridge shelf (mobile): whether the arm has been all outside the fridge's front
-    /// since the start.
+    /// At a fridge shelf (mobile): whether the arm has stood [`FRONT_MARGIN`] clear of the
+    /// fridge's body since the start (until then the base backs straight out).
     front_cleared: bool,
     /// The fridge shelf the work was at, as of the last step before the grasp or release.
     worked_shelf: Option<Shelf>,
@@ -431,8 +431,8 @@ impl PickPlaceOracle {
         self.worked_shelf = Shelf::of(s);
         // At a fridge shelf, the planar arm reaches in from wherever it finds a clear reach.
         if let Some(shelf) = self.worked_shelf.clone().filter(|_| self.mobile()) {
-            // A start with the arm already past the fridge's front backs it straight out: a
-            // turn there sweeps the forearm into a shelf's edge or a side wall.
+            // A start with the arm at or past the fridge's front backs it straight out: a turn
+            // there sweeps the forearm into a shelf's edge or a side wall.
             if !self.front_cleared {
                 if shelf.has_arm_inside(s) {
                     action[0] = -1.0;
