@@ -1,5 +1,7 @@
 //! The environment with the Pick subtask: Gymnasium's contract, the reward's terms, masks.
 
+mod common;
+
 use std::path::Path;
 
 use m3::task::observation::Sensor;
@@ -313,32 +315,12 @@ fn the_fridge_pick_oracle_keeps_the_arms_collision_boxes_off_walls() {
     }
 }
 
-/// Runs the fridge-shelf Pick's oracle (state sensors only) from each of `seeds` and asserts
-/// that it succeeds.
-fn fridge_pick_oracle_succeeds_from(seeds: &[u64]) {
-    use m3::task::oracle::Oracle;
-    let mut config = EnvConfig::from_file(Path::new("configs/skills/pick_fridge_mobile.toml")).unwrap();
-    config.observation.sensors = vec![Sensor::ArmJoints, Sensor::Holding];
-    let mut env = RearrangeEnv::new(config.clone()).unwrap();
-    for &seed in seeds {
-        env.reset(Some(seed)).unwrap();
-        let mut oracle = Oracle::for_config(&config);
-        let result = loop {
-            let result = env.step(&oracle.act(env.state().unwrap())).unwrap();
-            if result.terminated || result.truncated {
-                break result;
-            }
-        };
-        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
-    }
-}
-
 #[test]
 fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
     // Starts whose nearest stance cells in front of the fridge had no clear planar reach (the
     // forearm's line to the object met a side wall): the oracle stood there and ran out of time
     // until it drove only to cells with a reach (BENCHMARKS.md, "Skill oracles").
-    fridge_pick_oracle_succeeds_from(&[22, 62]);
+    common::oracle_succeeds_from("pick_fridge_mobile", &[22, 62]);
 }
 
 #[test]
@@ -347,7 +329,7 @@ fn the_fridge_pick_oracle_backs_up_for_a_quicker_reach_and_drives_in_only_facing
     // from the tuck) until stances behind the base were planned over too. Start 55: the arm
     // guard turned the base away, and the inverse-kinematics reach drove it off, away from the
     // fridge, until it drove only facing the object (BENCHMARKS.md, "Skill oracles").
-    fridge_pick_oracle_succeeds_from(&[88, 55]);
+    common::oracle_succeeds_from("pick_fridge_mobile", &[88, 55]);
 }
 
 #[test]
@@ -355,7 +337,7 @@ fn the_fridge_pick_oracle_grasps_only_where_the_grasp_takes_the_target() {
     // Starts 43 and 91: 10 cm short of the target, where the oracle closes the gripper (going
     // on pushes the object along the shelf), a neighbour lay nearer the hand, and the grasp
     // took it, until the oracle drove on to where the grasp takes the target (BENCHMARKS.md).
-    fridge_pick_oracle_succeeds_from(&[43, 91]);
+    common::oracle_succeeds_from("pick_fridge_mobile", &[43, 91]);
 }
 
 #[test]

@@ -86,16 +86,7 @@ fn the_fridge_place_oracle_poses_the_arm_on_its_way_in_wherever_that_is_checked_
     // the way to the planned one (the joints do not all arrive together) met the fridge. The arm
     // now poses while the base turns, backs up or drives to the entry, each step checked clear
     // of the fridge (BENCHMARKS.md, "Skill oracles").
-    fridge_place_oracle_succeeds_from(&[24, 81, 51]);
-}
-
-/// Runs the fridge-shelf Place's oracle from each of `seeds` and asserts that it succeeds.
-fn fridge_place_oracle_succeeds_from(seeds: &[u64]) {
-    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
-    for &seed in seeds {
-        let result = common::run_oracle(&mut env, seed);
-        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
-    }
+    common::oracle_succeeds_from("place_fridge_mobile", &[24, 81, 51]);
 }
 
 #[test]
@@ -113,7 +104,7 @@ fn a_fridge_place_that_starts_with_the_arm_at_the_fridges_front_backs_it_straigh
         action = oracle.act(env.state().unwrap());
     }
     assert_eq!(env.state().unwrap().accumulated_force, 0.0);
-    fridge_place_oracle_succeeds_from(&[27, 47, 59]);
+    common::oracle_succeeds_from("place_fridge_mobile", &[27, 47, 59]);
 }
 
 #[test]
@@ -122,5 +113,5 @@ fn the_fridge_place_oracle_folds_the_arm_while_backing_out_only_where_the_joints
     // next PD targets were checked clear, the joints (lagging behind them, or a step further on)
     // swung the wrist into the top shelf's underside (21-31 kN). The fold is now checked for the
     // joints as they stand and two steps of targets ahead (BENCHMARKS.md, "Skill oracles").
-    fridge_place_oracle_succeeds_from(&[9, 26, 93]);
+    common::oracle_succeeds_from("place_fridge_mobile", &[9, 26, 93]);
 }

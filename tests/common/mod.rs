@@ -27,6 +27,15 @@ pub fn run_oracle(env: &mut RearrangeEnv, seed: u64) -> StepResult {
     }
 }
 
+/// Runs `configs/skills/{skill}.toml`'s oracle from each of `seeds` and asserts that it succeeds.
+pub fn oracle_succeeds_from(skill: &str, seeds: &[u64]) {
+    let mut env = RearrangeEnv::new(skill_config(skill)).unwrap();
+    for &seed in seeds {
+        let result = run_oracle(&mut env, seed);
+        assert!(result.info.success, "start {seed}: {:?} after {} steps", result.info.failure, env.state().unwrap().steps);
+    }
+}
+
 /// A training run small enough for a test, on the skill config's own episodes: `envs` ×
 /// `steps` per update for `updates` updates, a GRU of 32, a checkpoint every update, no periodic
 /// evaluation and a final one of 4 episodes.

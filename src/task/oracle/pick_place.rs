@@ -24,7 +24,7 @@
 use nalgebra::Vector3;
 
 use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{TURN_PER_STEP, DRIVE_PER_STEP, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, ArmGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, line_meets_door, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
+use super::{TURN_PER_STEP, DRIVE_PER_STEP, EDGE_SPACING, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, ArmGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, line_meets_door, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -74,10 +74,8 @@ const AT_STANCE: f64 = 0.005;
 /// hand's pitch (rad, down).
 const TUCK: [f64; 3] = [0.46, 0.0, 0.64];
 const TUCK_PITCH: f64 = 1.9;
-/// The spacing (m) of the points on the arm's collision boxes' edges checked against the
-/// fridge, and how far (m) outside its body they must be for a start's first turn: a turn of a
-/// tenth of a radian moves the wrist 5 cm.
-const ARM_EDGE_SPACING: f64 = 0.02;
+/// How far (m) outside the fridge's body the points on the arm's collision boxes' edges must be
+/// for a start's first turn: a turn of a tenth of a radian moves the wrist 5 cm.
 const FRONT_MARGIN: f64 = 0.1;
 /// How far (m, in the plane) the torso and shoulder reach from the base's middle, at the height
 /// of an open drawer's walls.
@@ -144,7 +142,7 @@ impl Shelf {
             let p = self.frame.inverse_transform_point(p);
             p.x < FRIDGE_FRONT + FRONT_MARGIN && p.y.abs() < half_width + FRONT_MARGIN
         };
-        s.robot.arm_box_edges(s.data(), ARM_EDGE_SPACING).is_ok_and(|edges| edges.iter().any(inside))
+        s.robot.arm_box_edges(s.data(), EDGE_SPACING).is_ok_and(|edges| edges.iter().any(inside))
     }
 
     /// How far (m) `p` lies outside the fridge's front (negative inside).
@@ -401,9 +399,7 @@ impl PickPlaceOracle {
         if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
             let fold = toward_pose_targets(s, &rest);
             let next = targets_after(&targets, &fold);
-            let q = s.robot.arm_positions(s.data());
-            let now: [f64; 7] = std::array::from_fn(|j| q[j]);
-            if [next, targets_after(&next, &fold), now].iter().all(|p| reach_in::is_clear(&arm, &plan.space, next_base, p)) {
+            if [next, targets_after(&next, &fold), joints_now(s)].iter().all(|p| reach_in::is_clear(&arm, &plan.space, next_base, p)) {
                 action[2..9].copy_from_slice(&fold[2..9]);
             }
         }
@@ -595,7 +591,7 @@ impl PickPlaceOracle {
             action[9] = if self.task == OracleTask::Pick { 1.0 } else { -1.0 };
             return action;
         }
-        let q = s.robot.arm_positions(s.data());
+        let now = joints_now(s);
         let distance = (aim.x - base.x).hypot(aim.y - base.y);
         // Turn to face the aim in as few steps as the base's turn rate allows.
         let turn = wrap_angle((aim.y - base.y).atan2(aim.x - base.x) - base.yaw);
@@ -605,10 +601,9 @@ impl PickPlaceOracle {
         let outside = distance >= plan.entry - AT_STANCE;
         let targets = s.robot.arm_targets(s.data());
         let near = |now: &[f64], within: f64| now.iter().zip(&plan.posture).all(|(a, b)| (a - b).abs() < within);
-        let posed = near(&targets, 1e-3) && near(&q, POSED);
+        let posed = near(&targets, 1e-3) && near(&now, POSED);
         let pose = toward_pose_targets(s, &plan.posture);
         let next = targets_after(&targets, &pose);
-        let now: [f64; 7] = std::array::from_fn(|j| q[j]);
         let arm = PlanarArm::measure(s);
         // Whether the arm posing on (its next targets, and its joints as they lag behind) is
         // checked clear with the base at `pose`.
@@ -750,6 +745,12 @@ fn tucked_at_shelf(s: &EnvState, mut base_action: [f32; ACTION_DIM]) -> [f32; AC
 /// The arm's PD targets once `action`'s arm part is added to `targets`.
 fn targets_after(targets: &[f64], action: &[f32; ACTION_DIM]) -> [f64; 7] {
     std::array::from_fn(|j| targets[j] + f64::from(action[2 + j]) * crate::task::action::ARM_SCALE)
+}
+
+/// The arm's seven joint positions as they stand, as a posture to check.
+fn joints_now(s: &EnvState) -> [f64; 7] {
+    let q = s.robot.arm_positions(s.data());
+    std::array::from_fn(|j| q[j])
 }
 
 /// The grid to plan the base's way on at an open drawer: the environment's, with the drawer in
