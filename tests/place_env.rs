@@ -108,6 +108,22 @@ fn a_fridge_place_that_starts_with_the_arm_at_the_fridges_front_backs_it_straigh
 }
 
 #[test]
+fn a_fridge_place_that_starts_with_the_forearm_in_the_doors_leaf_does_not_turn_it_deeper() {
+    // Start 40: the rest-pose forearm stood within the open door's leaf (in the plane). The arm
+    // guard measured a clearance of 0 there before and after the oracle's first turn, so let it
+    // through, and the forearm and wrist met the door (32826 N in the first step). The guard now
+    // counts how deep the arm has gone in (BENCHMARKS.md, "Skill oracles").
+    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
+    env.reset(Some(40)).unwrap();
+    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
+    for _ in 0..10 {
+        let action = oracle.act(env.state().unwrap());
+        env.step(&action).unwrap();
+    }
+    assert_eq!(env.state().unwrap().accumulated_force, 0.0);
+}
+
+#[test]
 fn the_fridge_place_oracle_folds_the_arm_while_backing_out_only_where_the_joints_stay_clear() {
     // Starts 9, 26 and 93: backing out after the release, the arm folding toward rest where its
     // next PD targets were checked clear, the joints (lagging behind them, or a step further on)

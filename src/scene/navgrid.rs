@@ -33,12 +33,17 @@ pub struct Rect {
 impl Rect {
     /// Distance from (x, y) to the rectangle (0 inside).
     pub fn distance(&self, x: f64, y: f64) -> f64 {
+        self.signed_distance(x, y).max(0.0)
+    }
+
+    /// Distance from (x, y) to the rectangle's edge, negative inside: how deep a point has gone
+    /// in, where going deeper must count as coming closer.
+    pub fn signed_distance(&self, x: f64, y: f64) -> f64 {
         let (s, c) = self.yaw.sin_cos();
         let (dx, dy) = (x - self.x, y - self.y);
         let (lx, ly) = (c * dx + s * dy, -s * dx + c * dy);
-        let ox = (lx.abs() - self.half[0]).max(0.0);
-        let oy = (ly.abs() - self.half[1]).max(0.0);
-        ox.hypot(oy)
+        let (ox, oy) = (lx.abs() - self.half[0], ly.abs() - self.half[1]);
+        if ox <= 0.0 && oy <= 0.0 { ox.max(oy) } else { ox.max(0.0).hypot(oy.max(0.0)) }
     }
 }
 
@@ -344,5 +349,23 @@ impl Footprint for NavGrid {
     /// already shrunk by the robot's radius.
     fn is_free(&self, x: f64, y: f64) -> bool {
         self.cell_at(x, y).is_some_and(|c| self.is_navigable(c))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rect;
+
+    #[test]
+    fn a_rectangles_signed_distance_is_the_depth_inside_and_the_distance_outside() {
+        // 1 m × 0.4 m, turned a quarter: it spans x in [-0.2, 0.2], y in [-0.5, 0.5].
+        let rect = Rect { x: 0.0, y: 0.0, yaw: std::f64::consts::FRAC_PI_2, half: [0.5, 0.2] };
+        let close = |a: f64, b: f64| (a - b).abs() < 1e-12;
+        assert!(close(rect.signed_distance(0.0, 0.0), -0.2), "the middle lies 0.2 from the long sides");
+        assert!(close(rect.signed_distance(0.15, 0.0), -0.05));
+        assert!(close(rect.signed_distance(0.0, 0.45), -0.05));
+        assert!(close(rect.signed_distance(0.5, 0.0), 0.3));
+        assert!(close(rect.signed_distance(0.5, 0.9), 0.5), "beyond a corner: 0.3 and 0.4 off");
+        assert!(close(rect.distance(0.15, 0.0), 0.0) && close(rect.distance(0.5, 0.9), 0.5));
     }
 }

@@ -68,7 +68,7 @@ const CLOSE_ENOUGH: f64 = 0.03;
 const DRAWER_FACING: f64 = 0.05;
 const FRIDGE_FACING: f64 = 0.6;
 /// The fridge door's width (m): its leaf's extent along its frame's −y.
-const DOOR_WIDTH: f64 = -super::DOOR_LEAF[0][1];
+const DOOR_WIDTH: f64 = 2.0 * super::DOOR_LEAF.half[1];
 /// Within this distance of the stance (m), the arm starts for the fridge's approach point.
 const EARLY_REACH: f64 = 1.0;
 /// Give up driving to the stance after this many steps (something is in the way).

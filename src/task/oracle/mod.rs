@@ -23,7 +23,7 @@ use super::state::EnvState;
 use super::subtask::SubtaskConfig;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::{DistanceField, NavGrid};
+use crate::scene::{DistanceField, NavGrid, Rect};
 
 /// Damping of the least-squares inverse kinematics.
 const LAMBDA: f64 = 0.05;
@@ -212,7 +212,7 @@ const TURN_PER_STEP: f64 = 0.05;
 
 /// The fridge door's leaf in its body's frame, in the plane (m): its slab and its handle
 /// (`scene/furniture.rs`; the fridge's is the only hinged door an apartment has).
-const DOOR_LEAF: [[f64; 2]; 2] = [[0.0, -0.8], [0.07, 0.0]];
+const DOOR_LEAF: Rect = Rect { x: 0.035, y: -0.4, yaw: 0.0, half: [0.035, 0.4] };
 /// An arm reaching along a line counts this thick (m) around it.
 const LINK_RADIUS: f64 = 0.06;
 /// A base command may not bring the arm closer than this (m) to the door's leaf or a wall.
@@ -226,12 +226,11 @@ fn doors(s: &EnvState) -> Vec<nalgebra::Isometry3<f64>> {
     s.grasp.handles.iter().filter(|h| h.is_hinge()).filter_map(|h| s.data().body_pose(h.body).ok()).collect()
 }
 
-/// How far (m, in the plane) `p` (world frame) lies from the door leaf, the door at `door`.
+/// How far (m, in the plane) `p` (world frame) lies from the door leaf, the door at `door`;
+/// negative inside it, as deep as it has gone.
 fn to_leaf(door: &nalgebra::Isometry3<f64>, p: nalgebra::Point3<f64>) -> f64 {
     let p = door.inverse_transform_point(&p);
-    let dx = (DOOR_LEAF[0][0] - p.x).max(p.x - DOOR_LEAF[1][0]).max(0.0);
-    let dy = (DOOR_LEAF[0][1] - p.y).max(p.y - DOOR_LEAF[1][1]).max(0.0);
-    dx.hypot(dy)
+    DOOR_LEAF.signed_distance(p.x, p.y)
 }
 
 /// The arm's surroundings for [`ArmGuard`]: the arm as it stands (points on its collision
@@ -241,7 +240,7 @@ struct ArmSurroundings {
     edges: Vec<nalgebra::Point3<f64>>,
     base: BasePose,
     doors: Vec<nalgebra::Isometry3<f64>>,
-    walls: Vec<crate::scene::Rect>,
+    walls: Vec<Rect>,
 }
 
 /// The spacing (m) of the points on the arm's boxes' edges, and how far (m, in the plane) from
@@ -253,7 +252,7 @@ impl ArmSurroundings {
     /// The arm, the doors and (where `walls`) the walls as they are now.
     fn of(s: &EnvState, walls: bool) -> Option<ArmSurroundings> {
         let base = s.robot.base_pose(s.data()).ok()?;
-        let near = |w: &&crate::scene::Rect| w.distance(base.x, base.y) < WITHIN_REACH;
+        let near = |w: &&Rect| w.distance(base.x, base.y) < WITHIN_REACH;
         Some(ArmSurroundings {
             edges: s.robot.arm_box_edges(s.data(), EDGE_SPACING).ok()?,
             base,
@@ -263,11 +262,12 @@ impl ArmSurroundings {
     }
 
     /// How close (m, in the plane) the arm comes to a door's leaf or a wall with the base at
-    /// `pose`, the arm as it is in the base's frame now.
+    /// `pose`, the arm as it is in the base's frame now; negative where it is in one, as deep
+    /// as it has gone (an arm already in, turned deeper, must count as coming closer).
     fn clearance(&self, pose: BasePose) -> f64 {
         let moved = pose.to_isometry() * self.base.to_isometry().inverse();
         let nearest = |p: nalgebra::Point3<f64>| {
-            let to_walls = self.walls.iter().map(|w| w.distance(p.x, p.y));
+            let to_walls = self.walls.iter().map(|w| w.signed_distance(p.x, p.y));
             let to_doors = self.doors.iter().map(|door| to_leaf(door, p));
             to_walls.chain(to_doors).fold(f64::INFINITY, f64::min)
         };

@@ -605,9 +605,13 @@ impl PickPlaceOracle {
         let pose = toward_pose_targets(s, &plan.posture);
         let next = targets_after(&targets, &pose);
         let arm = PlanarArm::measure(s);
+        // A Pick's hand comes to the object empty: the object's shape at the hand counts from
+        // the grasp on (counted while posing, it held back a tucked hand that reaches out below
+        // the shelf's front).
+        let space = if self.task == OracleTask::Pick { plan.space.empty_handed() } else { plan.space.clone() };
         // Whether the arm posing on (its next targets, and its joints as they lag behind) is
         // checked clear with the base at `pose`.
-        let clear_at = |pose: crate::robot::BasePose| arm.as_ref().is_some_and(|arm| [&next, &now].iter().all(|p| reach_in::is_clear(arm, &plan.space, pose, p)));
+        let clear_at = |pose: crate::robot::BasePose| arm.as_ref().is_some_and(|arm| [&next, &now].iter().all(|p| reach_in::is_clear(arm, &space, pose, p)));
         let after = |linear: f64| crate::robot::move_base(base, linear * self.base_scale, facing * self.base_scale, crate::task::state::CONTROL_DT, &s.grid).pose;
         // The base command `linear` (else `otherwise`, the arm held) and the turn to face the
         // aim, the arm posing on where `linear` is given.

@@ -160,6 +160,13 @@ pub struct ShelfSpace {
     pub held_reach: [f64; 3],
 }
 
+impl ShelfSpace {
+    /// The space with nothing at the end-effector.
+    pub fn empty_handed(&self) -> ShelfSpace {
+        ShelfSpace { held_reach: [0.0; 3], ..self.clone() }
+    }
+}
+
 /// How to reach the aim: the arm's posture, and the base's distance from the aim (in the plane,
 /// along its heading) where the posed arm reaches it and where the whole arm is still outside.
 #[derive(Debug, Clone, PartialEq)]
