@@ -94,16 +94,9 @@ fn a_fridge_place_that_starts_with_the_arm_at_the_fridges_front_backs_it_straigh
     // Start 54: the rest-pose forearm reached past the fridge's front, and the oracle's first
     // turn swept it into the top shelf's edge at step 3 (24832 N). Start 27 ran out of time and
     // 47 and 59 met the fridge before the back-up (BENCHMARKS.md, "Skill oracles").
-    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
-    env.reset(Some(54)).unwrap();
-    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
-    let mut action = oracle.act(env.state().unwrap());
-    assert!(action[0] < 0.0 && action[1] == 0.0, "backs straight: {:?}", &action[..2]);
-    for _ in 0..10 {
-        env.step(&action).unwrap();
-        action = oracle.act(env.state().unwrap());
-    }
-    assert_eq!(env.state().unwrap().accumulated_force, 0.0);
+    let (actions, force) = common::oracle_first_steps("place_fridge_mobile", 54, 10);
+    assert!(actions[0][0] < 0.0 && actions[0][1] == 0.0, "backs straight: {:?}", &actions[0][..2]);
+    assert_eq!(force, 0.0);
     common::oracle_succeeds_from("place_fridge_mobile", &[27, 47, 59]);
 }
 
@@ -113,14 +106,8 @@ fn a_fridge_place_that_starts_with_the_forearm_in_the_doors_leaf_does_not_turn_i
     // guard measured a clearance of 0 there before and after the oracle's first turn, so let it
     // through, and the forearm and wrist met the door (32826 N in the first step). The guard now
     // counts how deep the arm has gone in (BENCHMARKS.md, "Skill oracles").
-    let mut env = RearrangeEnv::new(common::skill_config("place_fridge_mobile")).unwrap();
-    env.reset(Some(40)).unwrap();
-    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
-    for _ in 0..10 {
-        let action = oracle.act(env.state().unwrap());
-        env.step(&action).unwrap();
-    }
-    assert_eq!(env.state().unwrap().accumulated_force, 0.0);
+    let (_, force) = common::oracle_first_steps("place_fridge_mobile", 40, 10);
+    assert_eq!(force, 0.0);
 }
 
 #[test]

@@ -27,6 +27,22 @@ pub fn run_oracle(env: &mut RearrangeEnv, seed: u64) -> StepResult {
     }
 }
 
+/// Runs `configs/skills/{skill}.toml`'s oracle for the first `steps` steps from the start
+/// `seed`; returns the actions it took and the collision force accumulated meanwhile.
+pub fn oracle_first_steps(skill: &str, seed: u64, steps: usize) -> (Vec<Vec<f32>>, f64) {
+    let mut env = RearrangeEnv::new(skill_config(skill)).unwrap();
+    env.reset(Some(seed)).unwrap();
+    let mut oracle = Oracle::for_config(env.config());
+    let actions: Vec<Vec<f32>> = (0..steps)
+        .map(|_| {
+            let action = oracle.act(env.state().unwrap());
+            env.step(&action).unwrap();
+            action
+        })
+        .collect();
+    (actions, env.state().unwrap().accumulated_force)
+}
+
 /// Runs `configs/skills/{skill}.toml`'s oracle from each of `seeds` and asserts that it succeeds.
 pub fn oracle_succeeds_from(skill: &str, seeds: &[u64]) {
     let mut env = RearrangeEnv::new(skill_config(skill)).unwrap();
