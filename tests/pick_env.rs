@@ -341,6 +341,23 @@ fn the_fridge_pick_oracle_grasps_only_where_the_grasp_takes_the_target() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_reaches_over_another_object_standing_in_the_hands_way() {
+    // Starts 75 and 85: another object stood between the fridge's front and the target, taller
+    // than the hand's underside at its aim, and the gripper driven in pressed it into the shelf
+    // (5.9 and 6.1 kN accumulated). The planar reach now keeps the arm off the other objects on
+    // the shelf, aiming higher over the target where one is in the way (BENCHMARKS.md).
+    common::oracle_succeeds_from("pick_fridge_mobile", &[75, 85]);
+}
+
+#[test]
+fn the_fridge_pick_oracle_lifts_the_object_it_took_without_first_dipping_it() {
+    // Start 31: the arm nearly stretched at the grasp, its joints each moving at their fastest
+    // toward the lifted posture swung the hand 5 cm down first, and the object, 3 cm over the
+    // shelf, was pressed into it. The lift now moves the joints along a straight line.
+    common::oracle_succeeds_from("pick_fridge_mobile", &[31]);
+}
+
+#[test]
 fn the_end_effector_starts_near_rest_with_clipped_noise() {
     let mut env = state_env(200);
     let mut offsets = Vec::new();

@@ -111,6 +111,14 @@ fn a_fridge_place_that_starts_with_the_forearm_in_the_doors_leaf_does_not_turn_i
 }
 
 #[test]
+fn the_fridge_place_oracle_keeps_its_planned_reach_where_a_step_finds_none() {
+    // Starts 41 and 53: planned again as the base turned and backed up to the entry, the reach
+    // found none from one pose; the plan was dropped, and the inverse-kinematics reach that
+    // followed met the shelf's front edge (5.7 and 16 kN). The last plan is now kept.
+    common::oracle_succeeds_from("place_fridge_mobile", &[41, 53]);
+}
+
+#[test]
 fn the_fridge_place_oracle_folds_the_arm_while_backing_out_only_where_the_joints_stay_clear() {
     // Starts 9, 26 and 93: backing out after the release, the arm folding toward rest where its
     // next PD targets were checked clear, the joints (lagging behind them, or a step further on)

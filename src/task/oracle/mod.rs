@@ -127,6 +127,15 @@ fn toward_pose_targets(s: &EnvState, pose: &[f64]) -> [f32; ACTION_DIM] {
     toward_pose(pose, &s.robot.arm_targets(s.data()))
 }
 
+/// An arm action that moves the PD targets toward `pose` along the straight line in joint space,
+/// every joint arriving together: for a short move (a lift of a few centimetres) the hand keeps
+/// to a nearly straight line, where joints moving each at its fastest can swing it well off
+/// (lifting a nearly stretched arm at a fridge shelf, so the hand first dipped 5 cm).
+fn along_joint_line(s: &EnvState, pose: &[f64; 7]) -> [f32; ACTION_DIM] {
+    let targets = s.robot.arm_targets(s.data());
+    arm_action(&std::array::from_fn(|j| pose[j] - targets[j]))
+}
+
 /// An arm action from `from` (the joints' positions or PD targets) toward `pose`.
 fn toward_pose(pose: &[f64], from: &[f64]) -> [f32; ACTION_DIM] {
     let mut action = [0.0f32; ACTION_DIM];

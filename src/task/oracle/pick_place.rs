@@ -14,7 +14,8 @@
 //! a clear posture reaches it, the arm poses (the rolls at zero, the hand pitched level or a
 //! little down) while the base turns to face the object and backs up or drives to where the
 //! posed arm is all outside, each step of the posing checked clear of the fridge; the base
-//! drives the arm in level, the gripper grasps or releases, the hand lifts 3 cm and the base
+//! drives the arm in level (a Pick's arm kept off the other objects on the shelf, its hand aiming
+//! higher over the target where one stands in the way), the gripper grasps or releases, the hand lifts 3 cm and the base
 //! backs it out, the arm folding toward the rest position wherever that stays clear. Until then the base heads
 //! for a stance 0.8–1.0 m off the front, across from the object, the arm tucked. The stationary variants line
 //! the hand up 10 cm outside the front, pointing in and 0.5 rad down, and go straight in by
@@ -23,8 +24,8 @@
 
 use nalgebra::Vector3;
 
-use super::reach_in::{self, PlanarArm, ReachPlan, ShelfSpace};
-use super::{TURN_PER_STEP, DRIVE_PER_STEP, EDGE_SPACING, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, ArmGuard, StancePlan, carried_by_base, drive_straight, follow_field, in_front_of_work, line_meets_door, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
+use super::reach_in::{self, PlanarArm, ReachPlan, ShelfObstacle, ShelfSpace};
+use super::{TURN_PER_STEP, DRIVE_PER_STEP, EDGE_SPACING, KEEP_CLEAR, MAX_STALLS, REVERSE_BEYOND, ArmGuard, StancePlan, along_joint_line, carried_by_base, drive_straight, follow_field, in_front_of_work, line_meets_door, plan_straight_approach, reach, reach_pointing, stood_still, toward_pose_targets, toward_rest_pose};
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
@@ -50,12 +51,17 @@ const LEVEL: f64 = 0.2;
 const SHELF_REACH: f64 = 0.9;
 const SHELF_DRIVE: f32 = 0.3;
 const SHELF_ABOVE: f64 = 0.03;
+/// Where another object on the shelf stands in the hand's way, it may aim higher over the
+/// target, passing over the other (the grasp reaches 0.15 m from the target's centre).
+const SHELF_ABOVE_HIGHER: [f64; 3] = [0.06, 0.09, 0.12];
 const SHELF_GRASP: f64 = 0.1;
 const SHELF_LIFT: f64 = 0.03;
 const MAX_LEAVE_STEPS: usize = 60;
 /// The object at the hand keeps this far (m) off the shelf's walls and what is above, beyond
 /// its shape.
 const HELD_MARGIN: f64 = 0.01;
+/// An object stands on a shelf with its bottom within this (m) of the shelf's surface.
+const ON_SHELF: f64 = 0.03;
 /// A fridge shelf's receptacle stops this far (m) short of the side walls (`scene/furniture.rs`).
 const WALL_GAP: f64 = 0.03;
 /// Backing up to the planar arm's entry waits until the base faces the aim this closely (its
@@ -168,15 +174,36 @@ impl Shelf {
         // The object keeps its orientation in the gripper, its origin at the end-effector.
         let sideways = self.frame.rotation * Vector3::y();
         let reach = |direction: Vector3<f64>| s.data().body_reach_along(target, &direction).ok().flatten().map(|r| r + HELD_MARGIN);
-        let held_reach = [reach(Vector3::z())?, reach(sideways)?, reach(-sideways)?];
+        let held_reach = [reach(Vector3::z())?, reach(-Vector3::z())?, reach(sideways)?, reach(-sideways)?];
+        let half_width = receptacle.shape.half_extents.y + WALL_GAP;
         Some(ShelfSpace {
             frame: self.frame,
             front: FRIDGE_FRONT,
-            half_width: receptacle.shape.half_extents.y + WALL_GAP,
+            half_width,
             floor,
             ceiling: aim.z + above,
             held_reach,
+            obstacles: self.objects_on(s, floor, half_width, target),
         })
+    }
+
+    /// The objects other than `target` that stand on the shelf whose surface is at `floor` (their
+    /// bottoms within [`ON_SHELF`] of it), between its side walls `half_width` off its middle.
+    fn objects_on(&self, s: &EnvState, floor: f64, half_width: f64, target: usize) -> Vec<ShelfObstacle> {
+        let data = s.data();
+        let [out, sideways] = [Vector3::x(), Vector3::y()].map(|axis| self.frame.rotation * axis);
+        s.grasp.objects.iter().filter(|o| o.body != target).filter_map(|o| {
+            let centre = self.local(data.body_pose(o.body).ok()?.translation.vector);
+            let reach = |direction: Vector3<f64>| data.body_reach_along(o.body, &direction).ok().flatten();
+            let (down, up) = (reach(-Vector3::z())?, reach(Vector3::z())?);
+            let standing = (centre.z - down - floor).abs() <= ON_SHELF && centre.x < FRIDGE_FRONT && centre.y.abs() < half_width;
+            standing.then_some(())?;
+            Some(ShelfObstacle {
+                x: [centre.x - reach(-out)?, centre.x + reach(out)?],
+                y: [centre.y - reach(-sideways)?, centre.y + reach(sideways)?],
+                top: centre.z + up,
+            })
+        }).collect()
     }
 
     /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, within `sideways` (m) of
@@ -390,7 +417,11 @@ impl PickPlaceOracle {
             let lifted = base.to_isometry().inverse_transform_point(&nalgebra::Point3::from(raised)).coords;
             let lifted = arm.posture_for(Vector3::new(lifted.x, lifted.y, raised.z), plan.pitch, plan.elbow_up).filter(|p| reach_in::is_clear(&arm, &plan.space, base, p));
             if let Some(lifted) = lifted.filter(|_| s.ee_position().z < raised.z - SHELF_LIFT / 2.0 && self.leave_steps <= MAX_LEAVE_STEPS / 4) {
-                return toward_pose_targets(s, &lifted);
+                // The object just taken lifts with the hand on a straight line: with the joints
+                // each at its fastest, a nearly stretched arm dipped the hand 5 cm first and
+                // pressed the object into the shelf (Pick start 31). An emptied hand keeps the
+                // quicker way up: on the line, Place lost starts 27 (time) and 75 (force).
+                return if self.task == OracleTask::Pick { along_joint_line(s, &lifted) } else { toward_pose_targets(s, &lifted) };
             }
             self.lifted = true;
         }
@@ -438,14 +469,17 @@ impl PickPlaceOracle {
             }
             // Planned again at every step until the base stands at the entry (turning and
             // backing up moved it off the line it planned on); kept from there, or the arm
-            // would chase a posture that its own motion moves (the cost counts its steps).
-            let aim = self.shelf_aim(object);
-            let at_entry = self.planar().is_some_and(|p| (aim.x - base.x).hypot(aim.y - base.y) >= p.entry - AT_STANCE);
+            // would chase a posture that its own motion moves (the cost counts its steps). A
+            // plan that the next pose finds none for is kept too: dropped, the base stood with
+            // the arm half posed and then reached in by inverse kinematics.
+            let at_entry = self.planar().is_some_and(|p| (p.aim.x - base.x).hypot(p.aim.y - base.y) >= p.entry - AT_STANCE);
             if !self.driving_in && !at_entry && !matches!(self.reach_in, Some(None)) {
-                self.reach_in = self.plan_reach_in(s, &shelf, base, object).map(Some);
+                if let Some(plan) = self.plan_reach_in(s, &shelf, base, object) {
+                    self.reach_in = Some(Some(plan));
+                }
             }
             if let Some(plan) = self.planar().cloned() {
-                return self.reach_planar(s, &plan, base, aim);
+                return self.reach_planar(s, &plan, base);
             }
         }
         // Once the hand is on its way in, the base stays (or carries it in).
@@ -513,7 +547,7 @@ impl PickPlaceOracle {
             // Come to the fridge without a planar reach: the last try, else reach as below.
             self.reach_in = Some(self.plan_reach_in(s, shelf, base, object));
             if let Some(plan) = self.planar().cloned() {
-                return self.reach_planar(s, &plan, base, aim);
+                return self.reach_planar(s, &plan, base);
             }
         }
         if !self.hovered {
@@ -564,10 +598,33 @@ impl PickPlaceOracle {
         object + Vector3::new(0.0, 0.0, above)
     }
 
-    /// The planar arm's reach at `object` for the base on the line from where it stands,
-    /// unless that line meets the fridge's front more than [`MAX_OBLIQUE`] off square.
+    /// The planar arm's reach at `object` for the base on the line from where it stands: at the
+    /// plan's aim where one is being followed; else over the object's centre, for a Pick kept
+    /// off the other objects on the shelf where it can be, or else, where another object is
+    /// what stands in the way, higher over the target ([`SHELF_ABOVE_HIGHER`]); else minding
+    /// only the fridge. Higher aims tried where nothing stands in the way, an aim found from one
+    /// base pose and lost from the next made the plan change back and forth; kept off the
+    /// objects or nothing, the Pick oracle lost starts where the hand had brushed past one (83%
+    /// of 100 starts) and the Place oracle more (70%, 75% with the higher aims; 85% without,
+    /// 2026-12-17): a Place's goal stands among them.
     fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> Option<ReachPlan> {
+        if let Some(plan) = self.planar() {
+            return self.plan_reach_in_at(s, shelf, base, plan.aim, !plan.space.obstacles.is_empty());
+        }
         let aim = self.shelf_aim(object);
+        if self.task == OracleTask::Place {
+            return self.plan_reach_in_at(s, shelf, base, aim, false);
+        }
+        let minding_only_the_fridge = self.plan_reach_in_at(s, shelf, base, aim, false)?;
+        let higher = SHELF_ABOVE_HIGHER.iter().map(|&above| object + Vector3::new(0.0, 0.0, above));
+        let clear_of_objects = std::iter::once(aim).chain(higher).find_map(|aim| self.plan_reach_in_at(s, shelf, base, aim, true));
+        Some(clear_of_objects.unwrap_or(minding_only_the_fridge))
+    }
+
+    /// The planar arm's reach at `aim` (kept off the other objects on the shelf where
+    /// `mind_objects`), unless the line from the base to it meets the fridge's front more than
+    /// [`MAX_OBLIQUE`] off square.
+    fn plan_reach_in_at(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, aim: Vector3<f64>, mind_objects: bool) -> Option<ReachPlan> {
         let line = Vector3::new(aim.x - base.x, aim.y - base.y, 0.0);
         // Square enough to the front, and not through the door's leaf.
         if line.angle(&-shelf.out()) > MAX_OBLIQUE || line_meets_door(s, Vector3::new(base.x, base.y, aim.z), aim) {
@@ -575,15 +632,18 @@ impl PickPlaceOracle {
         }
         let arm = PlanarArm::measure(s)?;
         let keep = self.planar().map(|p| (p.pitch, p.elbow_up));
-        reach_in::plan(&arm, &shelf.space(s, aim)?, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, keep)
+        let space = shelf.space(s, aim)?;
+        let space = if mind_objects { space } else { ShelfSpace { obstacles: Vec::new(), ..space } };
+        reach_in::plan(&arm, &space, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, keep)
     }
 
     /// At a fridge shelf, the planar arm's reach: pose the arm (the base facing the aim and
     /// backing up to the entry if it stands closer, or driving to it from farther out; the
     /// posing on the way wherever each step is checked clear), drive it in level to the stance
     /// (the arm finishing the reach should the grid stop the base short), grasp or release.
-    fn reach_planar(&mut self, s: &EnvState, plan: &ReachPlan, base: crate::robot::BasePose, aim: Vector3<f64>) -> [f32; ACTION_DIM] {
+    fn reach_planar(&mut self, s: &EnvState, plan: &ReachPlan, base: crate::robot::BasePose) -> [f32; ACTION_DIM] {
         self.hovered = true;
+        let aim = plan.aim;
         let ee = s.ee_position();
         let grasp_at = if self.task == OracleTask::Pick { SHELF_GRASP } else { CLOSE_ENOUGH };
         let mut action = [0.0f32; ACTION_DIM];

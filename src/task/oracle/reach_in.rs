@@ -156,14 +156,44 @@ pub struct ShelfSpace {
     pub floor: f64,
     pub ceiling: f64,
     /// How far (m) the object at the end-effector (to be grasped, or held: it keeps its
-    /// orientation) reaches out from it: up, and to the frame's +y and -y.
-    pub held_reach: [f64; 3],
+    /// orientation) reaches out from it: up, down, and to the frame's +y and -y.
+    pub held_reach: [f64; 4],
+    /// The other objects standing on the shelf, which the arm and what it holds pass clear of.
+    pub obstacles: Vec<ShelfObstacle>,
+}
+
+/// An object standing on a shelf, as the box that bounds it in the shelf's frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShelfObstacle {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    pub top: f64,
+}
+
+impl ShelfObstacle {
+    /// Whether a part of the arm at `p` (the shelf's frame), reaching `to_left` and `to_right`
+    /// (m) to the sides of the arm's plane (`left`, level) and its underside at `bottom`, meets
+    /// it: its clearances spare the arm about a centimetre, which against an object that yields
+    /// is enough (the whole clearance kept off the objects again, and to the farther side all
+    /// round, the Pick oracle found no reach past objects that its arm had passed clear of
+    /// before, as at start 9).
+    fn meets(&self, p: &Point3<f64>, left: &Vector3<f64>, [to_left, to_right]: [f64; 2], bottom: f64) -> bool {
+        if bottom >= self.top {
+            return false;
+        }
+        let samples = ((to_left + to_right) / 0.01).ceil().max(1.0) as usize;
+        let within = |v: f64, [lo, hi]: [f64; 2]| (lo..=hi).contains(&v);
+        (0..=samples).any(|k| {
+            let q = p + left * (-to_right + (to_left + to_right) * k as f64 / samples as f64);
+            within(q.x, self.x) && within(q.y, self.y)
+        })
+    }
 }
 
 impl ShelfSpace {
     /// The space with nothing at the end-effector.
     pub fn empty_handed(&self) -> ShelfSpace {
-        ShelfSpace { held_reach: [0.0; 3], ..self.clone() }
+        ShelfSpace { held_reach: [0.0; 4], ..self.clone() }
     }
 }
 
@@ -171,6 +201,8 @@ impl ShelfSpace {
 /// along its heading) where the posed arm reaches it and where the whole arm is still outside.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ReachPlan {
+    /// Where the end-effector goes.
+    pub aim: Vector3<f64>,
     pub posture: [f64; 7],
     pub stance: f64,
     pub entry: f64,
@@ -227,7 +259,7 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
                 let cost = steps_from(q_now).max(drive_steps) + 2.0 * (entry - stance) / DRIVE_PER_STEP + steps_from(rest);
                 if best.as_ref().is_none_or(|(_, c)| cost < *c) {
-                    best = Some((ReachPlan { posture, stance, entry, pitch, elbow_up, space: shelf.clone() }, cost));
+                    best = Some((ReachPlan { aim, posture, stance, entry, pitch, elbow_up, space: shelf.clone() }, cost));
                 }
             }
         }
@@ -247,8 +279,8 @@ fn largest_turn(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// How far (m) the posed arm reaches in past the fridge's front for a base at `pose`, `None`
-/// when some part of it inside would come within its clearance of the shelf, of what is above
-/// or of a side wall.
+/// when some part of it inside would come within its clearance of the shelf, of what is above,
+/// of a side wall or of another object on the shelf.
 fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> Option<f64> {
     let pan = posture[PAN];
     let points = arm.points([posture[LIFT], posture[ELBOW], posture[WRIST]]);
@@ -257,7 +289,9 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     // The links and the hand to its fingertips (sampled every 2 cm), each kept its clearance
     // off the shelves and, to each side of the arm's plane, off the side walls; the object at
     // the end-effector, which stands on the shelf at the aim, kept its reach (its own shape, in
-    // the orientation it keeps) off what is above and off the side walls.
+    // the orientation it keeps) off what is above and off the side walls; each part, across the
+    // arm's plane and from its underside (the object's bottom) up, off the other objects
+    // (pressed against one, the gripper pushed it into the shelf with 1–9 kN on 2026-12-17).
     let wrist = WRIST_LENGTH / arm.links[2];
     let parts = [
         (0, LINK_CLEARANCE, UPPER_ARM_SIDES, 0.0, 1.0),
@@ -269,11 +303,11 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     let left = shelf.frame.inverse_transform_vector(&(base * Vector3::new(-pan.sin(), pan.cos(), 0.0)));
     let samples_of = |&(i, clearance, sides, from, to): &(usize, f64, [f64; 2], f64, f64)| {
         let samples = (arm.links[i] * (to - from) / 0.02).ceil().max(1.0) as usize;
-        (0..=samples).map(move |k| (i, [clearance; 2], sides, left, from + k as f64 / samples as f64 * (to - from)))
+        (0..=samples).map(move |k| (i, [clearance; 3], sides, left, from + k as f64 / samples as f64 * (to - from)))
     };
-    let [up, to_plus_y, to_minus_y] = shelf.held_reach;
-    let held = std::iter::once((2, [up, 0.0], [to_plus_y, to_minus_y], Vector3::y(), 1.0));
-    for (i, [above, below], [to_left, to_right], left, t) in parts.iter().flat_map(samples_of).chain(held) {
+    let [up, down, to_plus_y, to_minus_y] = shelf.held_reach;
+    let held = std::iter::once((2, [up, 0.0, down], [to_plus_y, to_minus_y], Vector3::y(), 1.0));
+    for (i, [above, below, underside], [to_left, to_right], left, t) in parts.iter().flat_map(samples_of).chain(held) {
         let (from, to) = (points[i], points[i + 1]);
         let (r, z) = (from[0] + (to[0] - from[0]) * t, from[1] + (to[1] - from[1]) * t);
         let in_base = Point3::new(arm.pan_axis[0] + r * pan.cos(), arm.pan_axis[1] + r * pan.sin(), z);
@@ -284,7 +318,8 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
         }
         let between = local.z - below >= shelf.floor && local.z + above <= shelf.ceiling;
         let beside_walls = [local + left * to_left, local - left * to_right].iter().all(|side| side.y.abs() <= shelf.half_width);
-        if !between || !beside_walls {
+        let meets_object = shelf.obstacles.iter().any(|o| o.meets(&local, &left, [to_left, to_right], local.z - underside));
+        if !between || !beside_walls || meets_object {
             return None;
         }
         deepest = deepest.max(inside);
@@ -321,6 +356,29 @@ mod tests {
             }
         }
         assert!(arm.solve([2.0, 1.0], 0.0, true).is_none(), "beyond the arm's length");
+    }
+
+    #[test]
+    fn another_object_blocks_a_reach_only_where_it_stands_in_the_hands_way() {
+        let arm = fetch_like();
+        // A fridge facing +x, its front at 0.375; the aim 27.5 cm inside, the base 0.95 m out
+        // from it, facing in.
+        let space = |obstacles: Vec<ShelfObstacle>| ShelfSpace {
+            frame: Isometry3::identity(),
+            front: 0.375,
+            half_width: 0.37,
+            floor: 0.91,
+            ceiling: 1.29,
+            held_reach: [0.0; 4],
+            obstacles,
+        };
+        let base = BasePose::new(1.05, 0.0, std::f64::consts::PI);
+        let posture = arm.posture_for(Vector3::new(0.95, 0.0, 0.98), 0.2, true).expect("within reach");
+        let standing = |x: [f64; 2], y: [f64; 2], top: f64| vec![ShelfObstacle { x, y, top }];
+        assert!(is_clear(&arm, &space(Vec::new()), base, &posture), "clear on an empty shelf");
+        assert!(!is_clear(&arm, &space(standing([0.17, 0.25], [-0.04, 0.04], 1.0)), base, &posture), "one between the front and the aim, taller than the hand's underside");
+        assert!(is_clear(&arm, &space(standing([0.17, 0.25], [0.2, 0.28], 1.0)), base, &posture), "one to the side of the hand");
+        assert!(is_clear(&arm, &space(standing([0.17, 0.25], [-0.04, 0.04], 0.92)), base, &posture), "one below the hand");
     }
 
     #[test]
