@@ -165,8 +165,9 @@ impl Shelf {
 
     /// The space around the work receptacle's shelf that the planar arm must keep within: from
     /// the shelf up to whatever is above `aim` (the ray ignores the target itself), the side
-    /// walls [`WALL_GAP`] beyond the receptacle's sides.
-    fn space(&self, s: &EnvState, aim: Vector3<f64>) -> Option<ShelfSpace> {
+    /// walls [`WALL_GAP`] beyond the receptacle's sides; the other objects on the shelf in it
+    /// where `with_objects` (collected only then: the reach is planned at every step).
+    fn space(&self, s: &EnvState, aim: Vector3<f64>, with_objects: bool) -> Option<ShelfSpace> {
         let receptacle = s.apartment.receptacle(&s.work_receptacle)?;
         let target = s.grasp.objects.get(s.target)?.body;
         let above = s.data().ray(&aim, &Vector3::z(), target).unwrap_or(f64::INFINITY);
@@ -183,7 +184,7 @@ impl Shelf {
             floor,
             ceiling: aim.z + above,
             held_reach,
-            obstacles: self.objects_on(s, floor, half_width, target),
+            obstacles: if with_objects { self.objects_on(s, floor, half_width, target) } else { Vec::new() },
         })
     }
 
@@ -632,8 +633,7 @@ impl PickPlaceOracle {
         }
         let arm = PlanarArm::measure(s)?;
         let keep = self.planar().map(|p| (p.pitch, p.elbow_up));
-        let space = shelf.space(s, aim)?;
-        let space = if mind_objects { space } else { ShelfSpace { obstacles: Vec::new(), ..space } };
+        let space = shelf.space(s, aim, mind_objects)?;
         reach_in::plan(&arm, &space, aim, SHELF_LIFT, base, &s.robot.arm_positions(s.data()), s.robot.rest_pose(), &s.grid, keep)
     }
 
