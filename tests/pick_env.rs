@@ -358,6 +358,31 @@ fn the_fridge_pick_oracle_lifts_the_object_it_took_without_first_dipping_it() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_turns_the_wrist_toward_rest_while_the_base_backs_the_object_out() {
+    // Start 47: with the upper arm held under the shelf above until the base had backed out, the
+    // wrist's 1.5 rad to rest (60 steps) began only then, and the episode ran out of time a step
+    // short of rest. The wrist now turns alone wherever the whole fold is not clear.
+    let mut env = RearrangeEnv::new(common::skill_config("pick_fridge_mobile")).unwrap();
+    env.reset(Some(47)).unwrap();
+    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
+    let wrist = |env: &RearrangeEnv| env.state().unwrap().robot.arm_targets(env.state().unwrap().data())[5];
+    let mut turned_backing_out = 0.0;
+    let result = loop {
+        let action = oracle.act(env.state().unwrap());
+        let (holding, before) = (env.state().unwrap().holding_target(), wrist(&env));
+        let result = env.step(&action).unwrap();
+        if holding && action[0] < 0.0 {
+            turned_backing_out += wrist(&env) - before;
+        }
+        if result.terminated || result.truncated {
+            break result;
+        }
+    };
+    assert!(turned_backing_out > 0.1, "the wrist turned {turned_backing_out:.3} rad toward rest while the base backed out");
+    assert!(result.info.success, "{:?} after {} steps", result.info.failure, env.state().unwrap().steps);
+}
+
+#[test]
 fn the_end_effector_starts_near_rest_with_clipped_noise() {
     let mut env = state_env(200);
     let mut offsets = Vec::new();

@@ -21,7 +21,7 @@ use crate::task::state::EnvState;
 const PAN: usize = 0;
 const LIFT: usize = 1;
 const ELBOW: usize = 3;
-const WRIST: usize = 5;
+pub(super) const WRIST: usize = 5;
 
 /// How far (m) each part of the arm keeps off the shelves and walls, about 1.3 cm to spare
 /// beyond its collision boxes (`robots/fetch/fetch.urdf`): in the arm's plane, above and below
