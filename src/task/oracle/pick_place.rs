@@ -429,23 +429,21 @@ impl PickPlaceOracle {
         action[0] = -1.0;
         let next_base = crate::robot::move_base(base, -self.base_scale, 0.0, crate::task::state::CONTROL_DT, &s.grid).pose;
         if let Some(rest) = arm.nearest_posture(s.rest_in_base, &targets) {
-            // The whole fold, else (a Pick) the wrist's alone: the wrist turns farthest (about
-            // 1.5 rad, 60 steps), and the hand holding the object may pitch down while the upper
-            // arm, rising, would still meet the shelf above (with the whole fold held until the
-            // base had backed out, Pick starts 26 and 47 ran out of time 2 and 1 steps short of
-            // rest). A Place's emptied hand, lifted with each joint at its fastest, is still
-            // rising: folding its wrist alone, it struck the shelf above with the wrist link's
-            // back end (starts 23, 27, 30, 37, 94; modelled in the check, that end cost Place
-            // more reaches than it saved, 84%, and Pick starts 26 and 47 again).
+            // The whole fold, else the wrist's alone: the wrist turns farthest (about 1.5 rad, 60
+            // steps), and the hand may pitch down while the upper arm, rising, would still meet
+            // the shelf above (with the whole fold held until the base had backed out, Pick
+            // starts 26 and 47 ran out of time 2 and 1 steps short of rest). The wrist's turn is
+            // checked with the wrist link's back end, which it raises: unchecked, an emptied
+            // hand struck the shelf above with it (Place starts 23, 27, 30, 37, 94).
             let whole = toward_pose_targets(s, &rest);
             let mut wrist_alone = [0.0f32; ACTION_DIM];
             wrist_alone[2 + reach_in::WRIST] = whole[2 + reach_in::WRIST];
-            let folds = if self.task == OracleTask::Pick { vec![whole, wrist_alone] } else { vec![whole] };
-            let clear = |fold: &[f32; ACTION_DIM]| {
+            let clear = |fold: &[f32; ACTION_DIM], wrist_back: bool| {
                 let next = targets_after(&targets, fold);
-                [next, targets_after(&next, fold), joints_now(s)].iter().all(|p| reach_in::is_clear(&arm, &plan.space, next_base, p))
+                [next, targets_after(&next, fold), joints_now(s)].iter().all(|p| reach_in::is_clear_with(&arm, &plan.space, next_base, p, wrist_back))
             };
-            if let Some(fold) = folds.into_iter().find(clear) {
+            let fold = if clear(&whole, false) { Some(whole) } else { Some(wrist_alone).filter(|f| clear(f, true)) };
+            if let Some(fold) = fold {
                 action[2..9].copy_from_slice(&fold[2..9]);
             }
         }

@@ -34,8 +34,11 @@ const UPPER_ARM_SIDES: [f64; 2] = [0.084, 0.084];
 const FOREARM_SIDES: [f64; 2] = [0.084, 0.1];
 const WRIST_SIDES: [f64; 2] = [0.08, 0.067];
 const HAND_SIDES: [f64; 2] = [0.076, 0.076];
-/// The wrist's links (wrist flex to roll, m), as thick as the forearm; the gripper beyond.
+/// The wrist's links (wrist flex to roll, m), as thick as the forearm; the gripper beyond. The
+/// wrist flex link's box reaches this far (m) back of its joint: pitching the hand down raises
+/// that end, up to 7.4 cm above the joint, past the 6.5 cm clearance.
 const WRIST_LENGTH: f64 = 0.14;
+const WRIST_BEHIND: f64 = 0.052;
 /// The end-effector lies this far (m) beyond the fingertips: the hand's check stops short by it.
 const PAST_FINGERTIPS: f64 = 0.05;
 /// The arm counts as inside the fridge this far (m) in front of its front.
@@ -253,7 +256,7 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
                 }
                 let Some(posture) = arm.posture_for(ahead(aim.z), pitch, elbow_up) else { continue };
                 let Some(raised) = arm.posture_for(ahead(aim.z + lift), pitch, elbow_up) else { continue };
-                let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, &posture), depth_inside(arm, shelf, pose, &raised)) else { continue };
+                let (Some(inside), Some(_)) = (depth_inside(arm, shelf, pose, &posture, false), depth_inside(arm, shelf, pose, &raised, false)) else { continue };
                 let entry = stance + inside + FRONT_MARGIN;
                 let steps_from = |q: &[f64]| largest_turn(&posture, q) / ARM_SCALE;
                 let drive_steps = (entry - now).abs() / DRIVE_PER_STEP;
@@ -270,7 +273,14 @@ pub fn plan(arm: &PlanarArm, shelf: &ShelfSpace, aim: Vector3<f64>, lift: f64, b
 /// Whether the planar `posture` (its rolls at zero) keeps every part of the arm inside the
 /// fridge clear, the base at `pose`.
 pub fn is_clear(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> bool {
-    depth_inside(arm, shelf, pose, posture).is_some()
+    is_clear_with(arm, shelf, pose, posture, false)
+}
+
+/// [`is_clear`], with the wrist flex link's back end checked too where `wrist_back`: for a turn
+/// of the wrist alone, which raises it. (Checked in every posture, it cost the planner reaches
+/// that the arm had made clear: Place 84%, Pick 87%, 2026-12-17.)
+pub fn is_clear_with(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7], wrist_back: bool) -> bool {
+    depth_inside(arm, shelf, pose, posture, wrist_back).is_some()
 }
 
 /// The most any joint turns (rad) between two postures.
@@ -280,8 +290,9 @@ fn largest_turn(a: &[f64], b: &[f64]) -> f64 {
 
 /// How far (m) the posed arm reaches in past the fridge's front for a base at `pose`, `None`
 /// when some part of it inside would come within its clearance of the shelf, of what is above,
-/// of a side wall or of another object on the shelf.
-fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7]) -> Option<f64> {
+/// of a side wall or of another object on the shelf (the wrist flex link's back end counted
+/// where `wrist_back`).
+fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7], wrist_back: bool) -> Option<f64> {
     let pan = posture[PAN];
     let points = arm.points([posture[LIFT], posture[ELBOW], posture[WRIST]]);
     let base = pose.to_isometry();
@@ -296,7 +307,7 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     let parts = [
         (0, LINK_CLEARANCE, UPPER_ARM_SIDES, 0.0, 1.0),
         (1, LINK_CLEARANCE, FOREARM_SIDES, 0.0, 1.0),
-        (2, LINK_CLEARANCE, WRIST_SIDES, 0.0, wrist),
+        (2, LINK_CLEARANCE, WRIST_SIDES, if wrist_back { -WRIST_BEHIND / arm.links[2] } else { 0.0 }, wrist),
         (2, HAND_CLEARANCE, HAND_SIDES, wrist, 1.0 - PAST_FINGERTIPS / arm.links[2]),
     ];
     // The arm's left (the flex joints' axes, the rolls at zero), in the shelf's frame.
@@ -379,6 +390,32 @@ mod tests {
         assert!(!is_clear(&arm, &space(standing([0.17, 0.25], [-0.04, 0.04], 1.0)), base, &posture), "one between the front and the aim, taller than the hand's underside");
         assert!(is_clear(&arm, &space(standing([0.17, 0.25], [0.2, 0.28], 1.0)), base, &posture), "one to the side of the hand");
         assert!(is_clear(&arm, &space(standing([0.17, 0.25], [-0.04, 0.04], 0.92)), base, &posture), "one below the hand");
+    }
+
+    #[test]
+    fn the_wrist_links_back_end_counts_where_the_hand_pitched_down_raises_it() {
+        let arm = fetch_like();
+        // The lowest ceiling (bisected to 0.1 mm) above a shelf at the floor that the posture,
+        // its end-effector 0.95 m out and 1.0 m up with the hand pitched `pitch` down, clears.
+        let lowest_ceiling = |pitch: f64, wrist_back: bool| {
+            let posture = arm.posture_for(Vector3::new(0.95, 0.0, 1.0), pitch, false).expect("within reach");
+            let base = BasePose::new(1.05, 0.0, std::f64::consts::PI);
+            let space = |ceiling: f64| ShelfSpace { frame: Isometry3::identity(), front: 0.375, half_width: 1.0, floor: 0.0, ceiling, held_reach: [0.0; 4], obstacles: Vec::new() };
+            let (mut low, mut high) = (1.0, 2.0);
+            assert!(is_clear_with(&arm, &space(high), base, &posture, wrist_back));
+            while high - low > 1e-4 {
+                let middle = 0.5 * (low + high);
+                if is_clear_with(&arm, &space(middle), base, &posture, wrist_back) { high = middle } else { low = middle }
+            }
+            high
+        };
+        // Pitched 0.8 rad down, the back end stands 0.052 sin 0.8 = 3.7 cm above the joint, the
+        // highest point of the arm inside.
+        let raised = lowest_ceiling(0.8, true) - lowest_ceiling(0.8, false);
+        assert!(raised > 0.03, "the back end raises the ceiling the arm needs by {raised:.4} m");
+        // Pitched up, it hangs below the joint and changes nothing.
+        let lowered = lowest_ceiling(-0.2, true) - lowest_ceiling(-0.2, false);
+        assert!(lowered.abs() < 1e-3, "{lowered:.4} m");
     }
 
     #[test]
