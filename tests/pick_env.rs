@@ -361,10 +361,12 @@ fn the_fridge_pick_oracle_lifts_the_object_it_took_without_first_dipping_it() {
 fn the_fridge_pick_oracle_turns_the_wrist_toward_rest_while_the_base_backs_the_object_out() {
     // Start 47: with the upper arm held under the shelf above until the base had backed out, the
     // wrist's 1.5 rad to rest (60 steps) began only then, and the episode ran out of time a step
-    // short of rest. The wrist now turns alone wherever the whole fold is not clear.
+    // short of rest. The wrist now turns alone wherever the whole fold is not clear and its own
+    // turn is.
     let mut env = RearrangeEnv::new(common::skill_config("pick_fridge_mobile")).unwrap();
     env.reset(Some(47)).unwrap();
     let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
+    // The wrist flex, the arm's sixth joint: its PD target.
     let wrist = |env: &RearrangeEnv| env.state().unwrap().robot.arm_targets(env.state().unwrap().data())[5];
     let mut turned_backing_out = 0.0;
     let result = loop {
