@@ -110,6 +110,17 @@ const NEAR_TOP: f64 = 0.08;
 const TOP_EDGE: f64 = -0.03;
 /// Release a carried object with its centre this far above its goal (m): it drops onto it.
 const PLACE_ABOVE: f64 = 0.03;
+/// Where the planar arm has no reach at a fridge shelf's goal, the Place may release this far
+/// (m) nearer the front and nearer the shelf's middle, nearest first: the object counts as
+/// placed within 15 cm of its goal, and the release comes within [`CLOSE_ENOUGH`] of the aim.
+const NEARER_RELEASES: [[f64; 2]; 6] = [[0.04, 0.0], [0.0, 0.04], [0.03, 0.03], [0.08, 0.0], [0.0, 0.08], [0.06, 0.06]];
+/// A release nearer the front still lies this far (m) behind it.
+const RELEASE_INSIDE: f64 = 0.12;
+/// Finishing a reach at a fridge shelf, the hand makes headway while it comes this much (m)
+/// nearer its aim within [`MAX_STALLS`] steps; where it makes none, the Place releases with the
+/// object this near (m) its goal.
+const FINISH_HEADWAY: f64 = 0.005;
+const STALLED_RELEASE: f64 = 0.1;
 /// Face the object this closely (rad) before reaching.
 const FACING: f64 = 0.15;
 /// Grasp once the end-effector is this close to its aim (m).
@@ -207,6 +218,16 @@ impl Shelf {
         }).collect()
     }
 
+    /// The release points [`NEARER_RELEASES`] says for `aim`, those that stay
+    /// [`RELEASE_INSIDE`] behind the front; toward the middle no farther than the middle.
+    fn nearer_releases(&self, aim: Vector3<f64>) -> impl Iterator<Item = Vector3<f64>> + '_ {
+        let local = self.local(aim);
+        NEARER_RELEASES.iter().filter_map(move |&[out, middle]| {
+            let nearer = nalgebra::Point3::new(local.x + out, local.y - middle.min(local.y.abs()) * local.y.signum(), local.z);
+            (nearer.x <= FRIDGE_FRONT - RELEASE_INSIDE).then(|| (self.frame * nearer).coords)
+        })
+    }
+
     /// Whether a base at (x, y) stands [`SHELF_STANCE`] off the front, within `sideways` (m) of
     /// straight across from `target`.
     fn is_stance(&self, x: f64, y: f64, target: Vector3<f64>, sideways: f64) -> bool {
@@ -254,6 +275,15 @@ pub struct PickPlaceOracle {
     reach_in: Option<Option<ReachPlan>>,
     /// The base carries the planar arm in from its entry, the arm posed or posing on the way.
     driving_in: bool,
+    /// The base has carried the posed planar arm to its stance (or as near as the grid let
+    /// it): the inverse kinematics finishes the reach from there on. The nearest the hand
+    /// has come to the aim since, and the steps in a row it has come no nearer.
+    finishing: bool,
+    finish_nearest: f64,
+    finish_stalls: usize,
+    /// At a fridge shelf (Place): no stance has a reach at the goal itself, so the reach may
+    /// release nearer the front or the middle. Found with the stances.
+    release_nearer: bool,
     /// At a fridge shelf (mobile): whether the arm has stood [`FRONT_MARGIN`] clear of the
     /// fridge's body since the start (until then the base backs straight out).
     front_cleared: bool,
@@ -288,6 +318,10 @@ impl PickPlaceOracle {
             lift_steps: 0,
             reach_in: None,
             driving_in: false,
+            finishing: false,
+            finish_nearest: f64::INFINITY,
+            finish_stalls: 0,
+            release_nearer: false,
             front_cleared: false,
             worked_shelf: None,
             leave_steps: 0,
@@ -487,7 +521,8 @@ impl PickPlaceOracle {
             // the arm half posed and then reached in by inverse kinematics.
             let at_entry = self.planar().is_some_and(|p| (p.aim.x - base.x).hypot(p.aim.y - base.y) >= p.entry - AT_STANCE);
             if !self.driving_in && !at_entry && !matches!(self.reach_in, Some(None)) {
-                if let Some(plan) = self.plan_reach_in(s, &shelf, base, object) {
+                self.ring(s, object);
+                if let Some(plan) = self.plan_reach_in(s, &shelf, base, object, self.release_nearer) {
                     self.reach_in = Some(Some(plan));
                 }
             }
@@ -558,7 +593,7 @@ impl PickPlaceOracle {
         let ee = s.ee_position();
         if self.mobile() && self.reach_in.is_none() {
             // Come to the fridge without a planar reach: the last try, else reach as below.
-            self.reach_in = Some(self.plan_reach_in(s, shelf, base, object));
+            self.reach_in = Some(self.plan_reach_in(s, shelf, base, object, true));
             if let Some(plan) = self.planar().cloned() {
                 return self.reach_planar(s, &plan, base);
             }
@@ -619,14 +654,16 @@ impl PickPlaceOracle {
     /// base pose and lost from the next made the plan change back and forth; kept off the
     /// objects or nothing, the Pick oracle lost starts where the hand had brushed past one (83%
     /// of 100 starts) and the Place oracle more (70%, 75% with the higher aims; 85% without,
-    /// 2026-12-17): a Place's goal stands among them.
-    fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>) -> Option<ReachPlan> {
+    /// 2026-12-17): a Place's goal stands among them. A Place with no reach at its goal
+    /// releases nearer the front or the middle where `nearer` ([`Shelf::nearer_releases`]).
+    fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>, nearer: bool) -> Option<ReachPlan> {
         if let Some(plan) = self.planar() {
             return self.plan_reach_in_at(s, shelf, base, plan.aim, !plan.space.obstacles.is_empty());
         }
         let aim = self.shelf_aim(object);
         if self.task == OracleTask::Place {
-            return self.plan_reach_in_at(s, shelf, base, aim, false);
+            let exact = self.plan_reach_in_at(s, shelf, base, aim, false);
+            return exact.or_else(|| shelf.nearer_releases(aim).filter(|_| nearer).find_map(|aim| self.plan_reach_in_at(s, shelf, base, aim, true)));
         }
         let minding_only_the_fridge = self.plan_reach_in_at(s, shelf, base, aim, false)?;
         let higher = SHELF_ABOVE_HIGHER.iter().map(|&above| object + Vector3::new(0.0, 0.0, above));
@@ -718,7 +755,16 @@ impl PickPlaceOracle {
         // At the stance (or stopped short by the grid), the inverse kinematics finishes the
         // reach from the posed arm.
         let at_stance = distance <= plan.stance + AT_STANCE || blocked;
-        if at_stance && posed {
+        self.finishing |= at_stance && posed;
+        if self.finishing {
+            // An arm at the end of its reach, short of a goal that the grid kept the base from:
+            // the Place releases where the object still lands well within the tolerance.
+            let off = (aim - ee).norm();
+            (self.finish_nearest, self.finish_stalls) = if off < self.finish_nearest - FINISH_HEADWAY { (off, 0) } else { (self.finish_nearest, self.finish_stalls + 1) };
+            if self.task == OracleTask::Place && self.finish_stalls >= MAX_STALLS && s.target_to_goal() <= STALLED_RELEASE {
+                action[9] = -1.0;
+                return action;
+            }
             return reach(s, aim - ee).unwrap_or(action);
         }
         // The arm still posing: on to the entry where that is checked clear (past it, an arm
@@ -739,7 +785,7 @@ impl PickPlaceOracle {
         let mut at_shelf = Vec::new();
         if self.field.is_none() {
             self.planning = planning_grid(s);
-            at_shelf = self.shelf_stances(s, self.planning.as_ref().unwrap_or(&s.grid), object);
+            (at_shelf, self.release_nearer) = self.shelf_stances(s, self.planning.as_ref().unwrap_or(&s.grid), object);
         }
         let grid = self.planning.as_ref().unwrap_or(&s.grid);
         self.field.get_or_insert_with(|| {
@@ -771,19 +817,24 @@ impl PickPlaceOracle {
     /// door open at a right angle takes the cells across from the hinge side) as nearly across
     /// as the grid allows; of those, the ones the planar arm has a clear reach in from, where
     /// any has (else it would reach in by inverse kinematics, or stand and pose the arm on a
-    /// line it cannot reach along).
-    fn shelf_stances(&self, s: &EnvState, grid: &NavGrid, object: Vector3<f64>) -> Vec<Cell> {
-        let Some(shelf) = Shelf::of(s) else { return Vec::new() };
+    /// line it cannot reach along), at the goal itself where any does, else nearer the front or
+    /// the middle (and then whether it is nearer).
+    fn shelf_stances(&self, s: &EnvState, grid: &NavGrid, object: Vector3<f64>) -> (Vec<Cell>, bool) {
+        let Some(shelf) = Shelf::of(s) else { return (Vec::new(), false) };
         let aim = self.shelf_aim(object);
         let cells: Vec<(Cell, [f64; 2])> = grid.cells_within(object.x, object.y, 2.5).into_iter().map(|c| (c, grid.center(c))).collect();
-        let reaches = |[x, y]: [f64; 2]| {
+        let reaches = |[x, y]: [f64; 2], nearer: bool| {
             let facing = crate::robot::BasePose::new(x, y, (aim.y - y).atan2(aim.x - x));
-            self.mobile() && self.plan_reach_in(s, &shelf, facing, object).is_some()
+            self.mobile() && self.plan_reach_in(s, &shelf, facing, object, nearer).is_some()
         };
         let bands = [SHELF_STANCE_SIDEWAYS, SHELF_STANCE_SIDEWAYS_MOST].map(|sideways| cells.iter().copied().filter(|(_, [x, y])| shelf.is_stance(*x, *y, object, sideways)).collect::<Vec<_>>());
-        let reaching = bands.iter().map(|band| band.iter().copied().filter(|&(_, centre)| reaches(centre)).collect::<Vec<_>>()).find(|band| !band.is_empty());
-        let chosen = reaching.or_else(|| bands.into_iter().find(|band| !band.is_empty())).unwrap_or_default();
-        chosen.into_iter().map(|(c, _)| c).collect()
+        let reaching = [false, true]
+            .into_iter()
+            .flat_map(|nearer| bands.iter().map(move |band| (band, nearer)))
+            .map(|(band, nearer)| (band.iter().copied().filter(|&(_, centre)| reaches(centre, nearer)).collect::<Vec<_>>(), nearer))
+            .find(|(band, _)| !band.is_empty());
+        let (chosen, nearer) = reaching.unwrap_or_else(|| (bands.into_iter().find(|band| !band.is_empty()).unwrap_or_default(), true));
+        (chosen.into_iter().map(|(c, _)| c).collect(), nearer)
     }
 
     /// The base stands on a ring cell (where the ring's geodesic field is zero).
