@@ -324,11 +324,21 @@ fn the_fridge_pick_oracle_drives_to_a_stance_it_can_reach_in_from() {
 }
 
 #[test]
+fn the_fridge_pick_oracle_drives_on_to_the_middle_of_its_stance_cell() {
+    // Start 26: the base stopped on entering the stance ring, 3.5 cm short of the middle of the
+    // cell its reach was checked from, found no reach there and stood until the time ran out.
+    // It now drives on to the middle (BENCHMARKS.md, "Skill oracles").
+    common::oracle_succeeds_from("pick_fridge_mobile", &[26]);
+}
+
+#[test]
 fn the_fridge_pick_oracle_backs_up_for_a_quicker_reach_and_drives_in_only_facing_the_object() {
     // Start 88: standing close in, only the other elbow had a clear reach (90 steps of posing
     // from the tuck) until stances behind the base were planned over too. Start 55: the arm
     // guard turned the base away, and the inverse-kinematics reach drove it off, away from the
-    // fridge, until it drove only facing the object (BENCHMARKS.md, "Skill oracles").
+    // fridge, until it drove only facing the object; later, the guard's backing up and the
+    // straight drive's coming back made a loop until a step that comes no nearer counted as a
+    // stall (BENCHMARKS.md, "Skill oracles").
     common::oracle_succeeds_from("pick_fridge_mobile", &[88, 55]);
 }
 

@@ -126,3 +126,21 @@ fn the_fridge_place_oracle_folds_the_arm_while_backing_out_only_where_the_joints
     // joints as they stand and two steps of targets ahead (BENCHMARKS.md, "Skill oracles").
     common::oracle_succeeds_from("place_fridge_mobile", &[9, 26, 93]);
 }
+
+#[test]
+fn the_fridge_place_oracle_releases_nearer_the_front_where_no_stance_reaches_the_goal_itself() {
+    // Start 18: no stance had a planar reach to the goal itself, and the posing and the inverse-
+    // kinematics fallback undid each other until the time ran out. The oracle now also plans
+    // releases 4-8 cm nearer the front or the shelf's middle (within the goal's 15 cm), latches
+    // the reach once posed at the stance, and releases where the hand stalls with the object
+    // within 10 cm of its goal (BENCHMARKS.md, "Skill oracles").
+    common::oracle_succeeds_from("place_fridge_mobile", &[18]);
+}
+
+#[test]
+fn the_fridge_place_oracle_drives_to_its_stance_along_the_line_it_checked() {
+    // Start 88: turning in proportion, the base drove off still 0.2 rad off its straight line to
+    // the stance and came 7 cm off it, where the grid refused the move; the way round along the
+    // geodesic field then cost the time. It now turns at the full rate until a step finishes it.
+    common::oracle_succeeds_from("place_fridge_mobile", &[88]);
+}

@@ -360,18 +360,27 @@ struct StancePlan {
     backwards: bool,
     /// The heading to face there (world, rad).
     face: f64,
-    /// Driving steps in a row that brought the base no closer (the grid refused the move).
+    /// Steps in a row that brought the base no nearer than it had come: the grid refused the
+    /// move, or the arm guard turned the drive into a backing up (then a drive, in a loop).
     stalls: usize,
+    /// The nearest (m) the base has come to `target`.
+    nearest: f64,
 }
 
 impl StancePlan {
     fn new(target: [f64; 2], backwards: bool, face: f64) -> StancePlan {
-        StancePlan { target, backwards, face, stalls: 0 }
+        StancePlan { target, backwards, face, stalls: 0, nearest: f64::INFINITY }
     }
 }
 
 /// Give up a straight drive after this many steps in a row without progress.
 const MAX_STALLS: usize = 5;
+/// A step of a straight drive that moves the base makes progress where it comes this much (m)
+/// nearer than it had come.
+const HEADWAY: f64 = 0.001;
+/// A straight drive is there within this (m) of its target: a fridge shelf's planar reach found
+/// from a stance cell's middle may be lost 3.5 cm off it (start 26 of the fridge Pick).
+const AT_TARGET: f64 = 0.015;
 
 /// Of `cells`, the one the base reaches soonest: a turn, a straight drive (forward, or backing
 /// up at half speed) with its footprint free on the grid and `clear` all the way, and a turn to
@@ -422,19 +431,26 @@ fn plan_straight_approach(
 }
 
 /// The normalized (linear, angular) command that drives straight to the plan's target (turning
-/// first, then forward or backing up as planned); `None` once there (within 4 cm), or once the
-/// base has stalled (the grid refusing the moves) [`MAX_STALLS`] steps in a row.
+/// first, then forward or backing up as planned); `None` once there (within [`AT_TARGET`]), or once the
+/// base has stalled [`MAX_STALLS`] steps in a row. It turns at the full rate until a step's
+/// turn finishes it: turning in proportion, it drove off while still 0.2 rad off the line and
+/// came off it sideways (7 cm over 1.4 m at start 88 of the fridge Place), where the grid,
+/// checked only along the line, refused the move.
 fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>) -> Option<(f64, f64)> {
     let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
     let distance = dx.hypot(dy);
-    if distance <= 0.04 || plan.stalls >= MAX_STALLS {
+    if distance <= AT_TARGET || plan.stalls >= MAX_STALLS {
         return None;
     }
     let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };
     let turn = wrap_angle(travel - base.yaw);
     let linear = if turn.abs() < 0.2 { (distance * 10.0).min(1.0) * if plan.backwards { -0.5 } else { 1.0 } } else { 0.0 };
-    plan.stalls = if last.is_some_and(|l| stood_still(l, base, true)) { plan.stalls + 1 } else { 0 };
-    Some((linear, (turn * 2.0).clamp(-1.0, 1.0)))
+    let moved = last.is_some_and(|l| !stood_still(l, base, false));
+    let nearer = distance < plan.nearest - HEADWAY;
+    plan.nearest = plan.nearest.min(distance);
+    let stalled = last.is_some_and(|l| stood_still(l, base, true)) || (moved && !nearer);
+    plan.stalls = if stalled { plan.stalls + 1 } else { 0 };
+    Some((linear, (turn / TURN_PER_STEP).clamp(-1.0, 1.0)))
 }
 
 /// Whether the base stayed where it was from `last` to `now` (less than 0.1 mm), and, when

@@ -531,9 +531,12 @@ impl PickPlaceOracle {
             }
         }
         // Once the hand is on its way in, the base stays (or carries it in).
-        if self.mobile() && !self.stranded && !self.hovered && !self.in_ring(s, base, object) {
-            // Straight to the ring cell reached soonest (turns included), else along the
-            // ring's geodesic field.
+        let in_ring = self.mobile() && self.in_ring(s, base, object);
+        if self.mobile() && !self.stranded && !self.hovered && (!in_ring || self.plan.is_some()) {
+            // Straight to the ring cell reached soonest (turns included), to its middle: a
+            // fridge shelf's reach checked from there may be lost at the cell's edge (start 26
+            // of the fridge Pick stopped 3.5 cm short, on the ring, and found none). Else, off
+            // the ring, along the ring's geodesic field.
             let (field, grid) = (&self.field, self.planning.as_ref().unwrap_or(&s.grid));
             let plan = self.plan.get_or_insert_with(|| {
                 let cells = field.as_ref().map_or(&[][..], |f| &f.1[..]);
@@ -544,10 +547,15 @@ impl PickPlaceOracle {
                 Some((linear, angular)) => {
                     action[0] = linear as f32;
                     action[1] = angular as f32;
+                    return tucked_at_shelf(s, action);
                 }
-                None => self.drive(s, base, object, &mut action),
+                // Done with (there, or stalled): the base is not sent back to it later.
+                None => *plan = None,
             }
-            return tucked_at_shelf(s, action);
+            if !in_ring {
+                self.drive(s, base, object, &mut action);
+                return tucked_at_shelf(s, action);
+            }
         }
         let facing = wrap_angle((object.y - base.y).atan2(object.x - base.x) - base.yaw);
         if self.mobile() && !self.hovered && facing.abs() > FACING {
