@@ -431,11 +431,11 @@ fn plan_straight_approach(
 }
 
 /// The normalized (linear, angular) command that drives straight to the plan's target (turning
-/// first, then forward or backing up as planned); `None` once there (within [`AT_TARGET`]), or once the
-/// base has stalled [`MAX_STALLS`] steps in a row. It turns at the full rate until a step's
-/// turn finishes it: turning in proportion, it drove off while still 0.2 rad off the line and
-/// came off it sideways (7 cm over 1.4 m at start 88 of the fridge Place), where the grid,
-/// checked only along the line, refused the move.
+/// first, then forward or backing up as planned); `None` once there (within [`AT_TARGET`]), or
+/// once the base has stalled [`MAX_STALLS`] steps in a row. It turns at the full rate until a
+/// step's turn finishes it: turning in proportion, it drove off while still 0.2 rad off the
+/// line and came off it sideways (7 cm over 1.4 m at start 88 of the fridge Place), where the
+/// grid, checked only along the line, refused the move.
 fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>) -> Option<(f64, f64)> {
     let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
     let distance = dx.hypot(dy);
