@@ -378,9 +378,6 @@ const MAX_STALLS: usize = 5;
 /// A step of a straight drive that moves the base makes progress where it comes this much (m)
 /// nearer than it had come.
 const HEADWAY: f64 = 0.001;
-/// A straight drive is there within this (m) of its target: a fridge shelf's planar reach found
-/// from a stance cell's middle may be lost 3.5 cm off it (start 26 of the fridge Pick).
-const AT_TARGET: f64 = 0.015;
 
 /// Of `cells`, the one the base reaches soonest: a turn, a straight drive (forward, or backing
 /// up at half speed) with its footprint free on the grid and `clear` all the way, and a turn to
@@ -431,15 +428,15 @@ fn plan_straight_approach(
 }
 
 /// The normalized (linear, angular) command that drives straight to the plan's target (turning
-/// first, then forward or backing up as planned); `None` once there (within [`AT_TARGET`]), or
+/// first, then forward or backing up as planned); `None` once there (within `within`, m), or
 /// once the base has stalled [`MAX_STALLS`] steps in a row. It turns at the full rate until a
 /// step's turn finishes it: turning in proportion, it drove off while still 0.2 rad off the
 /// line and came off it sideways (7 cm over 1.4 m at start 88 of the fridge Place), where the
 /// grid, checked only along the line, refused the move.
-fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>) -> Option<(f64, f64)> {
+fn drive_straight(plan: &mut StancePlan, base: BasePose, last: Option<BasePose>, within: f64) -> Option<(f64, f64)> {
     let (dx, dy) = (plan.target[0] - base.x, plan.target[1] - base.y);
     let distance = dx.hypot(dy);
-    if distance <= AT_TARGET || plan.stalls >= MAX_STALLS {
+    if distance <= within || plan.stalls >= MAX_STALLS {
         return None;
     }
     let travel = dy.atan2(dx) + if plan.backwards { std::f64::consts::PI } else { 0.0 };

@@ -121,6 +121,9 @@ const RELEASE_INSIDE: f64 = 0.12;
 /// object this near (m) its goal.
 const FINISH_HEADWAY: f64 = 0.005;
 const STALLED_RELEASE: f64 = 0.1;
+/// The straight drive to a stance cell ends this near (m) its middle: a fridge shelf's planar
+/// reach checked from there may be lost 3.5 cm off it (start 26 of the fridge Pick).
+const AT_CELL_MIDDLE: f64 = 0.015;
 /// Face the object this closely (rad) before reaching.
 const FACING: f64 = 0.15;
 /// Grasp once the end-effector is this close to its aim (m).
@@ -543,7 +546,7 @@ impl PickPlaceOracle {
                 let facing = |x: f64, y: f64| (object.y - y).atan2(object.x - x);
                 plan_straight_approach(s, base, cells, facing, FACING, |x, y| crate::robot::Footprint::is_free(grid, x, y))
             });
-            match plan.as_mut().and_then(|p| drive_straight(p, base, last)) {
+            match plan.as_mut().and_then(|p| drive_straight(p, base, last, AT_CELL_MIDDLE)) {
                 Some((linear, angular)) => {
                     action[0] = linear as f32;
                     action[1] = angular as f32;
