@@ -76,7 +76,7 @@ const MAX_APPROACH_STEPS: usize = 80;
 /// The straight drive to the stance ends this near (m) its target: driving on to 1.5 cm, as the
 /// fridge-shelf Pick and Place do, lost Open drawer starts 39 and 54 (at 54 the arm met the
 /// counter as the base turned to face the drawer).
-const AT_STANCE: f64 = 0.04;
+const STANCE_REACHED_WITHIN: f64 = 0.04;
 /// The base may stand this close to the hinge (the door's 0.8 m and the base's radius, and some).
 const FRIDGE_CLEARANCE: f64 = 1.15;
 /// The grasp point must stay this far from the base centre, in the plane (m).
@@ -186,7 +186,7 @@ impl ArticulatedOracle {
                 };
                 let last = self.last_base.replace(base);
                 let drive = match self.plan.as_mut() {
-                    Some(plan) if !self.arrived && self.approach_steps < MAX_APPROACH_STEPS => drive_straight(plan, base, last, AT_STANCE),
+                    Some(plan) if !self.arrived && self.approach_steps < MAX_APPROACH_STEPS => drive_straight(plan, base, last, STANCE_REACHED_WITHIN),
                     _ => None,
                 };
                 if let Some((linear, angular)) = drive {
