@@ -2,10 +2,12 @@
 //! method, averaged over its runs (training seeds × evaluation seeds, 3 × 3 in the paper) with
 //! the standard error over those runs, as a Markdown table, a JSON file and a plot.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
+use super::journal::{Entry, Journal};
 use super::runner::{ChainError, EpisodeResult, Method, run_episode};
 use super::stages::stages;
 use crate::distributed::{DistributedError, Solo, Workers};
@@ -78,15 +80,17 @@ pub fn evaluate(
     threads: usize,
     on_episode: impl FnMut(&str),
 ) -> Result<Report, ChainError> {
-    let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, threads, on_episode)?;
+    let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, threads, None, on_episode)?;
     Ok(report.expect("a worker alone is the leader"))
 }
 
 /// `evaluate` shared among `workers` (all call it with the same arguments): each runs every
 /// `count`-th episode run, `threads` at a time, and the leader gathers them into the report
 /// (`None` elsewhere), the same as one process on one thread would write, since an episode's
-/// result depends only on its episode, method and seed. `on_episode` is called after each of
-/// this worker's episodes, on the calling thread.
+/// result depends only on its episode, method and seed. With a `journal` directory, the runs
+/// journaled there are not run again and each new one is journaled as it ends (see
+/// [`Journal`]). `on_episode` is called after each of this worker's episodes, on the calling
+/// thread.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_together(
     task: Task,
@@ -96,16 +100,41 @@ pub fn evaluate_together(
     seeds: &[u64],
     workers: &dyn Workers,
     threads: usize,
-    on_episode: impl FnMut(&str),
+    journal: Option<&Path>,
+    mut on_episode: impl FnMut(&str),
 ) -> Result<Option<Report>, ChainError> {
     // Every (method, training seed, evaluation seed, episode), in report order.
     let jobs: Vec<(&Method, u64, &Episode)> =
         methods.iter().flatten().flat_map(|method| seeds.iter().flat_map(move |&seed| episodes.iter().map(move |episode| (method, seed, episode)))).collect();
-    let indices: Vec<usize> = (workers.rank()..jobs.len()).step_by(workers.count()).collect();
-    let mine = run_in_parallel(&jobs, &indices, threads, on_episode)?;
+    let mut results: Vec<Option<EpisodeResult>> = vec![None; jobs.len()];
+    let mut journal = match journal {
+        Some(dir) => {
+            let (journal, entries) = Journal::open(dir, task, split, workers.rank())?;
+            let index: HashMap<(u32, u64, usize), usize> =
+                jobs.iter().enumerate().map(|(i, (method, seed, episode))| ((method.fingerprint(), *seed, episode.episode_id), i)).collect();
+            for entry in entries {
+                if let Some(&i) = index.get(&entry.key()) {
+                    results[i] = Some(entry.result);
+                }
+            }
+            // Every worker has read the journal before any appends to it.
+            workers.gather_all(0);
+            Some(journal)
+        }
+        None => None,
+    };
+    let left: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
+    let indices: Vec<usize> = left.iter().copied().skip(workers.rank()).step_by(workers.count()).collect();
+    let mine = run_in_parallel(&jobs, &indices, threads, |index, result| {
+        if let Some(journal) = journal.as_mut() {
+            let (method, evaluation_seed, _) = jobs[index];
+            journal.append(&Entry { run: method.fingerprint(), evaluation_seed, result: result.clone() })?;
+        }
+        on_episode(&jobs[index].0.name);
+        Ok(())
+    })?;
     let bytes = serde_json::to_vec(&mine).expect("plain data serializes");
     let Some(gathered) = workers.gather_bytes(&bytes) else { return Ok(None) };
-    let mut results: Vec<Option<EpisodeResult>> = vec![None; jobs.len()];
     for (rank, bytes) in gathered.iter().enumerate() {
         let theirs: Vec<(usize, EpisodeResult)> = serde_json::from_slice(bytes).map_err(|e| DistributedError::Worker { rank, message: format!("sent unreadable results ({e})") })?;
         for (index, result) in theirs {
@@ -114,7 +143,8 @@ pub fn evaluate_together(
             }
         }
     }
-    let mut results = results.into_iter().enumerate().map(|(index, r)| r.ok_or_else(|| DistributedError::Worker { rank: index % workers.count(), message: format!("sent no result for run {index}") }));
+    let rank_of = |index: usize| left.iter().position(|&i| i == index).map_or(0, |p| p % workers.count());
+    let mut results = results.into_iter().enumerate().map(|(index, r)| r.ok_or_else(|| DistributedError::Worker { rank: rank_of(index), message: format!("sent no result for run {index}") }));
 
     let names: Vec<String> = stages(task).into_iter().map(|s| s.name).collect();
     let mut reports = Vec::new();
@@ -135,14 +165,14 @@ pub fn evaluate_together(
 }
 
 /// Runs the episode runs `indices` of `jobs` on `threads` threads (each episode builds its own
-/// simulation and renderer), calling `on_episode` on this thread as each ends; their results by
-/// index, in index order. An error stops the threads taking new runs, and the error of the
-/// earliest failed run comes back.
+/// simulation and renderer), calling `on_result` on this thread as each ends; their results by
+/// index, in index order. An error (a run's, or `on_result`'s) stops the threads taking new
+/// runs, and the error of the earliest failed run comes back.
 fn run_in_parallel(
     jobs: &[(&Method, u64, &Episode)],
     indices: &[usize],
     threads: usize,
-    mut on_episode: impl FnMut(&str),
+    mut on_result: impl FnMut(usize, &EpisodeResult) -> Result<(), ChainError>,
 ) -> Result<Vec<(usize, EpisodeResult)>, ChainError> {
     use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
     let next = AtomicUsize::new(0);
@@ -169,12 +199,12 @@ fn run_in_parallel(
         // The threads' senders are all that is left: the loop ends when the last one ends.
         drop(sender);
         for (index, result) in receiver {
-            match result {
-                Ok(result) => {
-                    on_episode(&jobs[index].0.name);
-                    done.push((index, result));
+            match result.and_then(|result| on_result(index, &result).map(|()| result)) {
+                Ok(result) => done.push((index, result)),
+                Err(e) => {
+                    failed.store(true, Ordering::Relaxed);
+                    errors.push((index, e));
                 }
-                Err(e) => errors.push((index, e)),
             }
         }
     });

@@ -79,6 +79,8 @@ pub enum ChainError {
     Episode(#[from] crate::episode::EpisodeError),
     #[error(transparent)]
     Io(#[from] crate::io::IoError),
+    #[error("evaluation journal {path}: {message}")]
+    Journal { path: PathBuf, message: String },
 }
 
 /// The skill config each kind of plan step runs.
@@ -232,6 +234,7 @@ pub struct Method {
     /// The training seed of its checkpoints, if it has any.
     pub training_seed: Option<u64>,
     skills: Vec<MethodSkill>,
+    fingerprint: u32,
 }
 
 /// The kinds of plan step a method names a skill for, or the task a monolithic policy does.
@@ -314,6 +317,13 @@ impl Method {
             None => checkpoint.to_path_buf(),
         };
         let mut skills = Vec::new();
+        let mut fingerprint = crc32c::crc32c(&training_seed.map_or(u64::MAX, |s| s).to_le_bytes());
+        let mut fold_in = |file: &Path| -> Result<(), ChainError> {
+            let bytes = std::fs::read(file).map_err(|e| fail(format!("cannot read {} ({e})", file.display())))?;
+            fingerprint = crc32c::crc32c_append(fingerprint, &bytes);
+            Ok(())
+        };
+        fold_in(path)?;
         for (key, skill_path, checkpoint, kind) in config.named() {
             if let SkillKey::Monolithic(task) = key
                 && plan(task).iter().any(|step| matches!(step.skill, Skill::Open | Skill::Close))
@@ -331,9 +341,20 @@ impl Method {
                 continue;
             }
             let learned = checkpoint.as_deref().map(|path| load_skill(&seeded(path), &skill)).transpose()?;
+            fold_in(skill_path)?;
+            if let Some(checkpoint) = checkpoint {
+                fold_in(&seeded(checkpoint))?;
+            }
             skills.push(MethodSkill { key, config: skill, learned });
         }
-        Ok(Method { name: config.name.clone(), training_seed, skills })
+        Ok(Method { name: config.name.clone(), training_seed, skills, fingerprint })
+    }
+
+    /// A checksum of what decides this method's results: its training seed and the bytes of its
+    /// config, and of the skill configs and checkpoints it runs (an evaluation's journal reuses
+    /// a result only for the same fingerprint).
+    pub fn fingerprint(&self) -> u32 {
+        self.fingerprint
     }
 
     fn skill(&self, step: &PlanStep) -> Option<&MethodSkill> {

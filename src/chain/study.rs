@@ -3,15 +3,17 @@
 //! (every evaluation seed), and report the average success beside the paper's own numbers.
 //!
 //! A study resumes where it stopped: a skill whose training finished (its `summary.json` has
-//! a final evaluation at the training config's total steps) is kept, one with a checkpoint goes on from it, and a task and split
-//! whose report exists is not evaluated again. So a study longer than any one job survives
-//! interruptions: run the same command again.
+//! a final evaluation at the training config's total steps) is kept, one with a checkpoint goes
+//! on from it, a task and split whose report exists is not evaluated again, and one whose
+//! evaluation was stopped goes on from its journal (`evaluation/journal/`). So a study longer
+//! than any one job survives interruptions: run the same command again.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use serde::{Deserialize, Serialize};
 
+use super::journal::Journal;
 use super::report::evaluate_together;
 use super::runner::{ChainError, Method, MethodConfig};
 use crate::distributed::Workers;
@@ -113,6 +115,44 @@ impl Timings {
     }
 }
 
+/// A stage's clock: it adds the time since its last tick to the stage's total in the timings and
+/// saves them every so often as the stage goes, so a study stopped mid-stage (as a long one
+/// is) still counts the time it spent. The first failure to save comes back from `finish`.
+struct StageClock<'a> {
+    what: String,
+    timings: &'a mut Timings,
+    save: &'a dyn Fn(&Timings) -> Result<(), ChainError>,
+    ticked: Instant,
+    saved: Instant,
+    failure: Option<ChainError>,
+}
+
+impl<'a> StageClock<'a> {
+    /// How often (s) the timings are saved while a stage goes.
+    const SAVE_EVERY: f64 = 10.0;
+
+    fn start(what: String, timings: &'a mut Timings, save: &'a dyn Fn(&Timings) -> Result<(), ChainError>) -> StageClock<'a> {
+        StageClock { what, timings, save, ticked: Instant::now(), saved: Instant::now(), failure: None }
+    }
+
+    fn tick(&mut self) {
+        self.timings.add(self.what.clone(), self.ticked.elapsed().as_secs_f64());
+        self.ticked = Instant::now();
+        if self.failure.is_none() && self.saved.elapsed().as_secs_f64() >= Self::SAVE_EVERY {
+            self.failure = (self.save)(self.timings).err();
+            self.saved = Instant::now();
+        }
+    }
+
+    fn finish(mut self) -> Result<(), ChainError> {
+        self.tick();
+        match self.failure {
+            Some(e) => Err(e),
+            None => (self.save)(self.timings),
+        }
+    }
+}
+
 /// What one invocation of a study did.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct StudyProgress {
@@ -157,7 +197,6 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
         }
         let what = format!("train {}", job.checkpoint.display());
         watch.stage(&what);
-        let started = Instant::now();
         let options = TrainOptions {
             skill_path: job.skill.clone(),
             skill,
@@ -168,13 +207,17 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
             threads,
             stop_after: None,
         };
-        train_together(&options, workers, |r| watch.update(r.env_steps, r.total_steps))?;
-        timings.add(what, started.elapsed().as_secs_f64());
-        save_timings(&timings)?;
+        let mut clock = StageClock::start(what, &mut timings, &save_timings);
+        train_together(&options, workers, |r| {
+            watch.update(r.env_steps, r.total_steps);
+            clock.tick();
+        })?;
+        clock.finish()?;
         progress.trained += 1;
     }
 
     let reports = out.join("evaluation");
+    let journal = reports.join("journal");
     for &task in &config.tasks {
         let methods = config.methods.iter().map(|p| Method::for_task(p, task, None)).collect::<Result<Vec<_>, _>>()?;
         for &split in &config.splits {
@@ -184,14 +227,18 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
             }
             let what = format!("evaluate {} {}", task.name(), split.name());
             watch.stage(&what);
-            let started = Instant::now();
             let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
             let episodes = &episodes[..config.episodes.min(episodes.len())];
-            if let Some(report) = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, threads, |_| watch.episode())? {
+            let mut clock = StageClock::start(what, &mut timings, &save_timings);
+            let report = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, threads, Some(&journal), |_| {
+                watch.episode();
+                clock.tick();
+            })?;
+            if let Some(report) = report {
                 report.write(&reports)?;
+                Journal::remove(&journal, task, split)?;
             }
-            timings.add(what, started.elapsed().as_secs_f64());
-            save_timings(&timings)?;
+            clock.finish()?;
             progress.evaluated += 1;
         }
     }
@@ -286,14 +333,15 @@ fn summarize(config: &StudyConfig, reports: &Path, jobs: &[TrainingJob], timings
             md.push_str(&format!("- {task}, {split}: [table](evaluation/{task}_{split}.md), [JSON](evaluation/{task}_{split}.json), plot:\n\n  ![{task} {split}](evaluation/{task}_{split}.png)\n\n"));
         }
     }
-    md.push_str("## Training\n\n| skill | seed | checkpoint | held-out success | learning curve |\n|---|---|---|---|---|\n");
+    md.push_str("## Training\n\nThe training time is the run's own clock, over all its resumes.\n\n| skill | seed | checkpoint | held-out success | training time | learning curve |\n|---|---|---|---|---|---|\n");
     for job in jobs {
         let summary: Option<serde_json::Value> = std::fs::read_to_string(job.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
         let held_out = summary.as_ref().and_then(|s| s["final_evaluation"]["success_rate"].as_f64()).map_or("—".to_string(), |r| format!("{:.0}%", 100.0 * r));
+        let time = summary.as_ref().and_then(|s| s["seconds"].as_f64()).map_or("—".to_string(), |s| format!("{:.0} min", s / 60.0));
         let curve = job.out().join("learning_curve.png");
-        md.push_str(&format!("| {} | {} | `{}` | {held_out} | `{}` |\n", job.skill.display(), job.seed, job.checkpoint.display(), curve.display()));
+        md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | `{}` |\n", job.skill.display(), job.seed, job.checkpoint.display(), curve.display()));
     }
-    md.push_str("\n## Time\n\n| stage | seconds |\n|---|---|\n");
+    md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
     for (what, seconds) in &timings.stages {
         md.push_str(&format!("| {what} | {seconds:.0} |\n"));
     }

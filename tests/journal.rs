@@ -1,0 +1,77 @@
+//! An evaluation's journal: an evaluation that resumes runs only the episode runs missing from
+//! its journal and writes the same report as one that ran straight through; a torn last line
+//! (a process killed mid-write) is dropped and its episode runs again; a method whose configs
+//! changed gets no other method's results; a corrupt line is a one-line error naming the file.
+
+use std::path::{Path, PathBuf};
+
+use m3::chain::journal::Journal;
+use m3::chain::report::{Report, evaluate_together};
+use m3::chain::Method;
+use m3::distributed::Solo;
+use m3::episode::{Split, Task, read_episodes};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("m3-journal-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The oracle method of `config` on SetTable's first cross-configuration episode from
+/// evaluation seeds 3 and 4, journaled in `journal`: the report and the episode runs it ran.
+fn evaluate(config: &Path, journal: &Path) -> Result<(Report, usize), m3::chain::ChainError> {
+    let methods = vec![Method::every_seed(config)?];
+    let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz"))?;
+    let mut ran = 0;
+    let report = evaluate_together(Task::SetTable, Split::CrossConfiguration, &methods, &episodes[..1], &[3, 4], &Solo, 2, Some(journal), |_| ran += 1)?;
+    Ok((report.expect("a worker alone is the leader"), ran))
+}
+
+#[test]
+fn a_resumed_evaluation_runs_only_what_its_journal_lacks_and_reports_the_same() {
+    let dir = scratch("resume");
+    let journal = dir.join("journal");
+    let oracle = Path::new("configs/methods/oracle.toml");
+    let (whole, ran) = evaluate(oracle, &journal).unwrap();
+    assert_eq!(ran, 2, "both seeds' runs of the episode ran");
+    let file = journal.join("set_table_cross_configuration.rank0.jsonl");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 2, "{text}");
+
+    // Killed while writing the second run's line: the first line and a torn half of the second.
+    std::fs::write(&file, format!("{}\n{}", lines[0], &lines[1][..lines[1].len() / 2])).unwrap();
+    let (resumed, ran) = evaluate(oracle, &journal).unwrap();
+    assert_eq!(ran, 1, "only the torn run ran again");
+    assert_eq!(resumed, whole, "the same report as the evaluation that ran straight through");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert_eq!(text.lines().collect::<Vec<_>>(), lines, "the torn line was cut off before the new one went in");
+
+    let (again, ran) = evaluate(oracle, &journal).unwrap();
+    assert_eq!((ran, again), (0, whole), "a whole journal runs nothing");
+
+    // The same method with one more line in its config is another method run: nothing is reused.
+    let changed = dir.join("changed.toml");
+    std::fs::write(&changed, std::fs::read_to_string(oracle).unwrap() + "# changed\n").unwrap();
+    assert_ne!(Method::from_file(&changed).unwrap().fingerprint(), Method::from_file(oracle).unwrap().fingerprint());
+    let (_, ran) = evaluate(&changed, &journal).unwrap();
+    assert_eq!(ran, 2);
+
+    Journal::remove(&journal, Task::SetTable, Split::CrossConfiguration).unwrap();
+    assert!(!file.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_corrupt_journal_line_is_a_one_line_error_that_names_the_file() {
+    let dir = scratch("corrupt");
+    let journal = dir.join("journal");
+    std::fs::create_dir_all(&journal).unwrap();
+    let file = journal.join("set_table_cross_configuration.rank1.jsonl");
+    std::fs::write(&file, "{\"run\": 1, \"evaluation_seed\": 3}\n").unwrap();
+    let message = evaluate(Path::new("configs/methods/oracle.toml"), &journal).err().unwrap().to_string();
+    assert!(message.contains("rank1.jsonl") && message.contains("line 1") && !message.contains('\n'), "{message}");
+    assert!(std::fs::read(&file).unwrap().starts_with(b"{\"run\": 1"), "the journal is left as it was");
+    let _ = std::fs::remove_dir_all(&dir);
+}
