@@ -1,7 +1,8 @@
 //! DD-PPO and sharded evaluation over MPI, with real `mpirun` jobs of 2 ranks (Open MPI, the
 //! `mpi` feature): the workers stay bit-identical and a fixed seed repeats; rollouts cut short
 //! by preemption are counted; a checkpoint of 2 workers resumes on 1 and continues the schedule; a killed worker ends the job, named, and
-//! leaves a valid checkpoint; a sharded evaluation writes the single process's report.
+//! leaves a valid checkpoint; a sharded evaluation writes the single process's report, and a sharded
+//! study's evaluation goes on from its journal.
 
 #![cfg(feature = "mpi")]
 
@@ -17,6 +18,7 @@ static ONE_JOB: Mutex<()> = Mutex::new(());
 
 const TRAIN: &str = env!("CARGO_BIN_EXE_train-skill");
 const EVALUATE: &str = env!("CARGO_BIN_EXE_evaluate-task");
+const STUDY: &str = env!("CARGO_BIN_EXE_run-study");
 
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("m3-distributed-{name}-{}", std::process::id()));
@@ -212,4 +214,43 @@ fn a_sharded_evaluation_writes_the_single_process_report() {
     let report = std::fs::read_to_string(alone.join(json)).unwrap();
     assert_eq!(std::fs::read_to_string(sharded.join(json)).unwrap(), report, "the same JSON, byte for byte");
     assert!(report.contains("\"evaluation_seed\": 1"));
+}
+
+#[test]
+fn a_sharded_study_evaluation_goes_on_from_its_journal() {
+    let _job = ONE_JOB.lock().unwrap_or_else(|e| e.into_inner());
+    let dir = scratch("journal");
+    let study = dir.join("study.toml");
+    std::fs::write(
+        &study,
+        "tasks = [\"prepare_groceries\"]\nmethods = [\"configs/methods/oracle.toml\"]\ntrain = \"configs/train/cpu.toml\"\nsplits = [\"cross_configuration\"]\nepisodes = 2\nevaluation_seeds = [0, 1]\n",
+    )
+    .unwrap();
+    let run_study = |out: &Path| [study.to_str().unwrap(), "--out", out.to_str().unwrap()].map(String::from);
+    let (alone, sharded) = (dir.join("alone"), dir.join("sharded"));
+    succeeded(Command::new(STUDY).args(run_study(&alone)).output().unwrap());
+    let report = |out: &Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(out.join("evaluation/prepare_groceries_cross_configuration.json")).unwrap()).unwrap()
+    };
+    let whole = report(&alone);
+
+    // A stopped evaluation journaled the first run (seed 0, the first episode), marked here with
+    // a step count no run takes, so the report shows whether it was run again.
+    let mut first = whole["methods"][0]["runs"][0]["episodes"][0].clone();
+    first["steps"] = 99_999.into();
+    let methods = m3::chain::Method::for_task(Path::new("configs/methods/oracle.toml"), m3::episode::Task::PrepareGroceries, None).unwrap();
+    let run = methods[0].fingerprint();
+    let journal = sharded.join("evaluation/journal");
+    std::fs::create_dir_all(&journal).unwrap();
+    let line = serde_json::json!({ "run": run, "evaluation_seed": 0, "result": first });
+    std::fs::write(journal.join("prepare_groceries_cross_configuration.rank0.jsonl"), format!("{line}\n")).unwrap();
+
+    succeeded(mpirun(2, STUDY).args(run_study(&sharded)).output().unwrap());
+    let resumed = report(&sharded);
+    let episodes = |r: &serde_json::Value| r["methods"][0]["runs"].as_array().unwrap().iter().flat_map(|run| run["episodes"].as_array().unwrap().clone()).collect::<Vec<_>>();
+    let (theirs, ours) = (episodes(&resumed), episodes(&whole));
+    assert_eq!(theirs.len(), 4);
+    assert_eq!(theirs[0], first, "the journaled run is taken from the journal");
+    assert_eq!(theirs[1..], ours[1..], "the ranks ran the other three as one process does");
+    assert!(!journal.join("prepare_groceries_cross_configuration.rank0.jsonl").exists(), "the journal goes once the report is written");
 }
