@@ -3,8 +3,8 @@
 //! task's evaluation splits (every evaluation seed), and writes `study.md` (average success
 //! beside the paper's, per-task tables and plots, training runs, time per stage). Run it again
 //! after an interruption: finished trainings and evaluations are kept, a training with a
-//! checkpoint goes on from it, an evaluation from the episodes it has journaled. Under `mpirun` (the `mpi` feature) the ranks train each skill
-//! together and share each evaluation.
+//! checkpoint goes on from it, an evaluation from the episodes it has journaled. Under `mpirun`
+//! (the `mpi` feature) the ranks train each skill together and share each evaluation.
 
 use std::path::PathBuf;
 use std::process::ExitCode;

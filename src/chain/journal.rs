@@ -6,9 +6,10 @@
 //! Each worker appends to its own file (`TASK_SPLIT.rankN.jsonl` in the journal's directory) and
 //! every worker reads them all. A line is keyed by the method run's fingerprint
 //! ([`Method::fingerprint`]: its configs and checkpoints), the evaluation seed and the episode,
-//! so a result is reused only for the very run that made it. A process killed mid-write leaves
-//! a torn last line: it is dropped (its episode runs again). Any other unreadable line is an
-//! error that names the file and line.
+//! so a result is reused only for the very run that made it (the code that ran it is not in the
+//! key: a change to the simulator or the runner calls for a fresh journal). A process killed
+//! mid-write leaves a torn last line: it is dropped (its episode runs again). Any other
+//! unreadable line is an error that names the file and line.
 //!
 //! [`Method::fingerprint`]: super::runner::Method::fingerprint
 

@@ -2,7 +2,8 @@
 //! data, the stage goals that progressive evaluation counts, method configs (each skill its
 //! trained checkpoint or its oracle), the runner that executes a plan skill by skill, and the
 //! reports (table, JSON, plot, video) of an evaluation over training and evaluation seeds, the
-//! journal that lets a long evaluation resume, and the study that trains and evaluates every method.
+//! journal that lets a long evaluation resume, and the study that trains and evaluates every
+//! method.
 
 pub mod journal;
 pub mod plan;

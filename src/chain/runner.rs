@@ -317,7 +317,7 @@ impl Method {
             None => checkpoint.to_path_buf(),
         };
         let mut skills = Vec::new();
-        let mut fingerprint = crc32c::crc32c(&training_seed.map_or(u64::MAX, |s| s).to_le_bytes());
+        let mut fingerprint = crc32c::crc32c(&training_seed.unwrap_or(u64::MAX).to_le_bytes());
         let mut fold_in = |file: &Path| -> Result<(), ChainError> {
             let bytes = std::fs::read(file).map_err(|e| fail(format!("cannot read {} ({e})", file.display())))?;
             fingerprint = crc32c::crc32c_append(fingerprint, &bytes);
