@@ -121,7 +121,7 @@ fn evaluation_with_the_same_seeds_gives_identical_json_on_any_number_of_threads_
     let episodes = &episodes[..1];
     let run = |threads| {
         let mut seen = 0;
-        let report = evaluate(Task::SetTable, Split::CrossConfiguration, &methods, episodes, &[3, 4], threads, |_| seen += 1).unwrap();
+        let report = evaluate(Task::SetTable, Split::CrossConfiguration, &methods, episodes, &[3, 4], threads, |_, _| seen += 1).unwrap();
         assert_eq!(seen, 2, "one call per episode run");
         report
     };

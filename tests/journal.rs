@@ -19,12 +19,13 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 /// The oracle method of `config` on SetTable's first cross-configuration episode from
-/// evaluation seeds 3 and 4, journaled in `journal`: the report and the episode runs it ran.
-fn evaluate(config: &Path, journal: &Path) -> Result<(Report, usize), m3::chain::ChainError> {
+/// evaluation seeds 3 and 4, journaled in `journal`: the report and, for each episode run it
+/// ran, the runs it had left to go then.
+fn evaluate(config: &Path, journal: &Path) -> Result<(Report, Vec<usize>), m3::chain::ChainError> {
     let methods = vec![Method::every_seed(config)?];
     let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz"))?;
-    let mut ran = 0;
-    let report = evaluate_together(Task::SetTable, Split::CrossConfiguration, &methods, &episodes[..1], &[3, 4], &Solo, 2, Some(journal), |_| ran += 1)?;
+    let mut ran = Vec::new();
+    let report = evaluate_together(Task::SetTable, Split::CrossConfiguration, &methods, &episodes[..1], &[3, 4], &Solo, 2, Some(journal), |_, left| ran.push(left))?;
     Ok((report.expect("a worker alone is the leader"), ran))
 }
 
@@ -34,7 +35,7 @@ fn a_resumed_evaluation_runs_only_what_its_journal_lacks_and_reports_the_same() 
     let journal = dir.join("journal");
     let oracle = Path::new("configs/methods/oracle.toml");
     let (whole, ran) = evaluate(oracle, &journal).unwrap();
-    assert_eq!(ran, 2, "both seeds' runs of the episode ran");
+    assert_eq!(ran, [1, 0], "both seeds' runs of the episode ran, and the count of those left went down");
     let file = journal.join("set_table_cross_configuration.rank0.jsonl");
     let text = std::fs::read_to_string(&file).unwrap();
     let lines: Vec<&str> = text.lines().collect();
@@ -43,20 +44,20 @@ fn a_resumed_evaluation_runs_only_what_its_journal_lacks_and_reports_the_same() 
     // Killed while writing the second run's line: the first line and a torn half of the second.
     std::fs::write(&file, format!("{}\n{}", lines[0], &lines[1][..lines[1].len() / 2])).unwrap();
     let (resumed, ran) = evaluate(oracle, &journal).unwrap();
-    assert_eq!(ran, 1, "only the torn run ran again");
+    assert_eq!(ran, [0], "only the torn run ran again");
     assert_eq!(resumed, whole, "the same report as the evaluation that ran straight through");
     let text = std::fs::read_to_string(&file).unwrap();
     assert_eq!(text.lines().collect::<Vec<_>>(), lines, "the torn line was cut off before the new one went in");
 
     let (again, ran) = evaluate(oracle, &journal).unwrap();
-    assert_eq!((ran, again), (0, whole), "a whole journal runs nothing");
+    assert_eq!((ran, again), (vec![], whole), "a whole journal runs nothing");
 
     // The same method with one more line in its config is another method run: nothing is reused.
     let changed = dir.join("changed.toml");
     std::fs::write(&changed, std::fs::read_to_string(oracle).unwrap() + "# changed\n").unwrap();
     assert_ne!(Method::from_file(&changed).unwrap().fingerprint(), Method::from_file(oracle).unwrap().fingerprint());
     let (_, ran) = evaluate(&changed, &journal).unwrap();
-    assert_eq!(ran, 2);
+    assert_eq!(ran, [1, 0]);
 
     Journal::remove(&journal, Task::SetTable, Split::CrossConfiguration).unwrap();
     assert!(!file.exists());

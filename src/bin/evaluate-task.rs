@@ -73,7 +73,7 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     let bar = if workers.is_leader() { ProgressBar::new(share as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
     let threads = threads_per_worker(args.threads, workers);
-    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, None, |method| {
+    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, None, |method, _| {
         bar.set_message(method.to_string());
         bar.inc(1);
     })?;

@@ -40,7 +40,7 @@ impl StudyWatcher for Bar {
     fn stage(&mut self, what: &str) {
         self.bar.finish_and_clear();
         self.bar = if self.leader { ProgressBar::new(0) } else { ProgressBar::hidden() };
-        self.bar.set_style(ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {elapsed_precise}").expect("a valid template"));
+        self.bar.set_style(ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} {elapsed_precise} (eta {eta})").expect("a valid template"));
         self.bar.set_message(what.to_string());
         if self.leader {
             eprintln!("{what}");
@@ -52,8 +52,9 @@ impl StudyWatcher for Bar {
         self.bar.set_position(env_steps);
     }
 
-    fn episode(&mut self) {
+    fn episode(&mut self, left: usize) {
         self.bar.inc(1);
+        self.bar.set_length(self.bar.position() + left as u64);
     }
 }
 

@@ -69,8 +69,8 @@ fn stage_rates(names: &[String], runs: &[Run]) -> Vec<StageRate> {
 }
 
 /// Evaluates each method (given once per training seed) on `episodes` from each evaluation
-/// seed's starts, `threads` episodes at a time; `on_episode` is called after every episode (a
-/// progress bar).
+/// seed's starts, `threads` episodes at a time; `on_episode` is called after every episode with
+/// its method's name and the episode runs still to go (a progress bar).
 pub fn evaluate(
     task: Task,
     split: Split,
@@ -78,7 +78,7 @@ pub fn evaluate(
     episodes: &[Episode],
     seeds: &[u64],
     threads: usize,
-    on_episode: impl FnMut(&str),
+    on_episode: impl FnMut(&str, usize),
 ) -> Result<Report, ChainError> {
     let report = evaluate_together(task, split, methods, episodes, seeds, &Solo, threads, None, on_episode)?;
     Ok(report.expect("a worker alone is the leader"))
@@ -90,7 +90,7 @@ pub fn evaluate(
 /// result depends only on its episode, method and seed. With a `journal` directory, the runs
 /// journaled there are not run again and each new one is journaled as it ends (see
 /// [`Journal`]). `on_episode` is called after each of this worker's episodes, on the calling
-/// thread.
+/// thread, with its method's name and this worker's runs still to go.
 #[allow(clippy::too_many_arguments)]
 pub fn evaluate_together(
     task: Task,
@@ -101,7 +101,7 @@ pub fn evaluate_together(
     workers: &dyn Workers,
     threads: usize,
     journal: Option<&Path>,
-    mut on_episode: impl FnMut(&str),
+    mut on_episode: impl FnMut(&str, usize),
 ) -> Result<Option<Report>, ChainError> {
     // Every (method, training seed, evaluation seed, episode), in report order.
     let jobs: Vec<(&Method, u64, &Episode)> =
@@ -125,12 +125,14 @@ pub fn evaluate_together(
     };
     let left: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
     let indices: Vec<usize> = left.iter().copied().skip(workers.rank()).step_by(workers.count()).collect();
+    let mut left_here = indices.len();
     let mine = run_in_parallel(&jobs, &indices, threads, |index, result| {
         if let Some(journal) = journal.as_mut() {
             let (method, evaluation_seed, _) = jobs[index];
             journal.append(&Entry { run: method.fingerprint(), evaluation_seed, result: result.clone() })?;
         }
-        on_episode(&jobs[index].0.name);
+        left_here -= 1;
+        on_episode(&jobs[index].0.name, left_here);
         Ok(())
     })?;
     let bytes = serde_json::to_vec(&mine).expect("plain data serializes");

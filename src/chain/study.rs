@@ -166,7 +166,8 @@ pub struct StudyProgress {
 pub trait StudyWatcher {
     fn stage(&mut self, what: &str);
     fn update(&mut self, _env_steps: u64, _total_steps: u64) {}
-    fn episode(&mut self) {}
+    /// An episode run ended, `left` runs to go.
+    fn episode(&mut self, _left: usize) {}
 }
 
 /// Runs (or resumes) the study of `config` with `workers` (they train each skill together and
@@ -230,8 +231,8 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
             let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
             let episodes = &episodes[..config.episodes.min(episodes.len())];
             let mut clock = StageClock::start(what, &mut timings, &save_timings);
-            let report = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, threads, Some(&journal), |_| {
-                watch.episode();
+            let report = evaluate_together(task, split, &methods, episodes, &config.evaluation_seeds, workers, threads, Some(&journal), |_, left| {
+                watch.episode(left);
                 clock.tick();
             })?;
             if let Some(report) = report {
