@@ -1,10 +1,11 @@
 //! The study runner on a study small enough for a test: it trains the one learned skill that
-//! its methods chain on the task, evaluates both methods, writes the report, and run again it
-//! keeps everything it has; a study config it cannot use is a one-line error.
+//! its methods chain on the task, evaluates both methods, writes the report, says where it
+//! stands, and run again it keeps everything it has; a study config it cannot use is a
+//! one-line error.
 
 use std::path::{Path, PathBuf};
 
-use m3::chain::study::{StudyConfig, StudyProgress, StudyWatcher, run_study, training_jobs};
+use m3::chain::study::{StudyConfig, StudyProgress, StudyWatcher, run_study, status, training_jobs};
 use m3::distributed::Solo;
 
 struct Quiet;
@@ -55,6 +56,9 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
     assert_eq!(jobs.len(), 1, "only the learned Pick needs training: {jobs:?}");
     assert_eq!(jobs[0].skill, Path::new("configs/skills/pick_mobile.toml"));
     let out = dir.join("out");
+    let before = status(&config, &out).unwrap();
+    assert!(before.starts_with("training: 0 of 1 runs finished\n") && before.contains("seed0/checkpoint.safetensors: not started"), "{before}");
+    assert!(before.contains("prepare_groceries cross_configuration: not started (2 episode runs)"), "{before}");
 
     let first = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();
     assert_eq!(first, StudyProgress { trained: 1, kept: 0, evaluated: 1, reused: 0 });
@@ -69,6 +73,9 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
     assert!(!out.join("evaluation/journal/prepare_groceries_cross_configuration.rank0.jsonl").exists(), "the journal goes once the report is written");
     let timings = std::fs::read_to_string(out.join("timings.json")).unwrap();
     assert!(timings.contains("train ") && timings.contains("evaluate prepare_groceries cross_configuration"), "{timings}");
+
+    let after = status(&config, &out).unwrap();
+    assert!(after.starts_with("training: 1 of 1 runs finished\n") && after.contains("prepare_groceries cross_configuration: reported"), "{after}");
 
     let checkpoint = std::fs::read(&jobs[0].checkpoint).unwrap();
     let again = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();

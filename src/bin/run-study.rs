@@ -11,7 +11,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
-use m3::chain::study::{StudyConfig, StudyWatcher, run_study};
+use m3::chain::study::{StudyConfig, StudyWatcher, run_study, status};
 use m3::distributed::{Workers, launch, threads_per_worker};
 use m3::rl::train::keep_freed_memory;
 
@@ -28,6 +28,10 @@ struct Args {
     /// Environment threads (default: every core, shared among the workers on this machine).
     #[arg(long)]
     threads: Option<usize>,
+    /// Print where the study stands (each training's progress, each evaluation's journaled
+    /// episode runs) and run nothing.
+    #[arg(long)]
+    status: bool,
 }
 
 /// A progress bar per stage, on the leader.
@@ -61,6 +65,9 @@ impl StudyWatcher for Bar {
 fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     keep_freed_memory();
     let config = StudyConfig::from_file(&args.study)?;
+    if args.status {
+        return Ok(if workers.is_leader() { status(&config, &args.out)?.trim_end().to_string() } else { String::new() });
+    }
     let threads = threads_per_worker(args.threads, workers);
     let mut bar = Bar { bar: ProgressBar::hidden(), leader: workers.is_leader() };
     let progress = run_study(&config, &args.out, threads, workers, &mut bar)?;

@@ -49,15 +49,24 @@ impl Journal {
     /// (`rank`) for appending, first cutting off a torn last line.
     pub fn open(dir: &Path, task: Task, split: Split, rank: usize) -> Result<(Journal, Vec<Entry>), ChainError> {
         std::fs::create_dir_all(dir).map_err(|e| fail(dir, e.to_string()))?;
-        let mut entries = Vec::new();
-        for path in files(dir, task, split)? {
-            entries.extend(read(&path)?.0);
-        }
+        let entries = Journal::entries(dir, task, split)?;
         let path = dir.join(format!("{}.rank{rank}.jsonl", stem(task, split)));
         let whole = if path.exists() { read(&path)?.1 } else { 0 };
         let file = OpenOptions::new().create(true).append(true).open(&path).map_err(|e| fail(&path, e.to_string()))?;
         file.set_len(whole).map_err(|e| fail(&path, e.to_string()))?;
         Ok((Journal { path, file }, entries))
+    }
+
+    /// Every worker's journaled runs of `task` and `split` in `dir` (none where it has none),
+    /// leaving the files as they are.
+    pub fn entries(dir: &Path, task: Task, split: Split) -> Result<Vec<Entry>, ChainError> {
+        let mut entries = Vec::new();
+        if dir.exists() {
+            for path in files(dir, task, split)? {
+                entries.extend(read(&path)?.0);
+            }
+        }
+        Ok(entries)
     }
 
     /// Appends `entry` as one line, in one write.

@@ -18,6 +18,7 @@ use super::report::evaluate_together;
 use super::runner::{ChainError, Method, MethodConfig};
 use crate::distributed::Workers;
 use crate::episode::{DEFAULT_SEED, Split, Task, load_or_generate, read_episodes, split_path};
+use crate::rl::checkpoint::Checkpoint;
 use crate::rl::config::{EpisodeSource, TrainConfig};
 use crate::rl::train::{TrainOptions, train_together};
 use crate::task::EnvConfig;
@@ -248,6 +249,58 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
         crate::io::write_atomic(&out.join("study.md"), summary.as_bytes())?;
     }
     Ok(progress)
+}
+
+/// Where the study of `config` (its outputs in `out`) stands, without running anything: each
+/// training (finished, with its held-out success and time; stopped at an update; not started)
+/// and each task and split's evaluation (reported; the episode runs journaled of those it
+/// takes; not started).
+pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
+    let train = TrainConfig::from_file(&config.train)?;
+    let jobs = training_jobs(config)?;
+    let finished = jobs.iter().filter(|j| j.finished(train.total_steps)).count();
+    let mut text = format!("training: {finished} of {} runs finished\n", jobs.len());
+    for job in &jobs {
+        let state = if job.finished(train.total_steps) {
+            let summary: serde_json::Value = std::fs::read_to_string(job.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
+            let success = summary["final_evaluation"]["success_rate"].as_f64().map_or("?".into(), |r| format!("{:.0}%", 100.0 * r));
+            let minutes = summary["seconds"].as_f64().unwrap_or(0.0) / 60.0;
+            format!("finished, {success} held out, {minutes:.0} min")
+        } else if job.checkpoint.exists() {
+            match Checkpoint::load(&job.checkpoint) {
+                Ok(c) => {
+                    let p = &c.metadata.progress;
+                    format!("at update {} of {} ({:.2}M of {:.2}M steps, {:.0} min so far)", p.updates, p.total_updates, p.env_steps as f64 / 1e6, train.total_steps as f64 / 1e6, p.seconds / 60.0)
+                }
+                Err(e) => format!("unreadable ({e})"),
+            }
+        } else {
+            "not started".into()
+        };
+        text.push_str(&format!("  {}: {state}\n", job.checkpoint.display()));
+    }
+    let reports = out.join("evaluation");
+    text.push_str("evaluation:\n");
+    for &task in &config.tasks {
+        let mut runs_per_episode = 0;
+        for path in &config.methods {
+            runs_per_episode += MethodConfig::from_file(path)?.training_seeds.len().max(1) * config.evaluation_seeds.len();
+        }
+        for &split in &config.splits {
+            let state = if report_path(&reports, task, split).exists() {
+                "reported".to_string()
+            } else {
+                let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?.len().min(config.episodes);
+                let journaled = Journal::entries(&reports.join("journal"), task, split)?.len();
+                match journaled {
+                    0 => format!("not started ({} episode runs)", runs_per_episode * episodes),
+                    n => format!("{n} of {} episode runs journaled", runs_per_episode * episodes),
+                }
+            };
+            text.push_str(&format!("  {} {}: {state}\n", task.name(), split.name()));
+        }
+    }
+    Ok(text)
 }
 
 /// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
