@@ -301,27 +301,52 @@ fn per_frame_ms(frames: usize, mut render: impl FnMut()) -> f64 {
     median(times)
 }
 
-/// `physics loop direct|wrapper SCENE STEPS`: only that loop, from the reset state, for
-/// counting instructions under valgrind (scripts/bench-overhead.sh), which the machine's noise
-/// cannot touch.
+/// `physics loop direct|wrapper|forward|kinematics SCENE CALLS`: only that loop (mj_step raw or
+/// through the wrapper; mj_forward; the kinematics alone: mj_kinematics, mj_comPos,
+/// mj_camlight), for counting instructions under valgrind (scripts/bench-overhead.sh,
+/// scripts/bench-forward.sh), which the machine's noise cannot touch. SCENE is an MJCF file
+/// (from its reset state) or `apartment` (the apartment with the Fetch at rest and 25 objects,
+/// after 120 steps of settling).
 fn run_one_loop(args: &[String]) {
-    let [kind, path, steps] = args else {
-        eprintln!("usage: physics loop direct|wrapper SCENE STEPS");
+    let [kind, path, calls] = args else {
+        eprintln!("usage: physics loop direct|wrapper|forward|kinematics SCENE CALLS");
         std::process::exit(2);
     };
-    let steps: usize = steps.parse().expect("STEPS is a number");
-    let model = Arc::new(Model::from_xml_file(path).unwrap());
+    let calls: usize = calls.parse().expect("CALLS is a number");
+    let (model, mut data) = if path == "apartment" {
+        let (model, robot) = apartment_with_objects(25);
+        let mut data = Data::new(&model).unwrap();
+        robot.reset_to_rest(&mut data).unwrap();
+        wrapper_steps(&mut data, 120);
+        (model, data)
+    } else {
+        let model = Arc::new(Model::from_xml_file(path).unwrap());
+        let mut data = Data::new(&model).unwrap();
+        data.reset();
+        (model, data)
+    };
     match kind.as_str() {
         "direct" => {
             // SAFETY: made, stepped and freed here, on this thread.
             let raw = unsafe { ffi::mj_makeData(model.as_ptr()) };
-            direct(&model, raw, steps);
+            direct(&model, raw, calls);
             unsafe { ffi::mj_deleteData(raw) };
         }
-        "wrapper" => {
-            let mut data = Data::new(&model).unwrap();
-            data.reset();
-            wrapper_steps(&mut data, steps);
+        "wrapper" => wrapper_steps(&mut data, calls),
+        "forward" => {
+            for _ in 0..calls {
+                data.forward().expect("benchmark scenes compute cleanly");
+            }
+        }
+        "kinematics" => {
+            for _ in 0..calls {
+                // SAFETY: the model's own data, on this thread; these only compute positions.
+                unsafe {
+                    ffi::mj_kinematics(model.as_ptr(), data.as_mut_ptr());
+                    ffi::mj_comPos(model.as_ptr(), data.as_mut_ptr());
+                    ffi::mj_camlight(model.as_ptr(), data.as_mut_ptr());
+                }
+            }
         }
         other => panic!("unknown loop {other}"),
     }
