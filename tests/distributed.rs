@@ -208,7 +208,9 @@ fn a_sharded_evaluation_writes_the_single_process_report() {
     let args = |out: &Path| ["--task", "prepare-groceries", "--episodes", "2", "--seeds", "0,1", "--out", out.to_str().unwrap()].map(String::from);
     let (alone, sharded) = (dir.join("alone"), dir.join("sharded"));
     succeeded(Command::new(EVALUATE).args(args(&alone)).output().unwrap());
-    let printed = succeeded(mpirun(2, EVALUATE).args(args(&sharded)).output().unwrap());
+    // Journaled as it goes (`--resume`): the journal is no part of the report and goes after it.
+    let printed = succeeded(mpirun(2, EVALUATE).args(args(&sharded)).arg("--resume").output().unwrap());
+    assert_eq!(std::fs::read_dir(sharded.join("journal")).unwrap().count(), 0, "the journal is gone");
     assert_eq!(printed.matches("| pick_0 |").count(), 1, "only rank 0 prints the table: {printed}");
     let json = "prepare_groceries_cross_configuration.json";
     let report = std::fs::read_to_string(alone.join(json)).unwrap();

@@ -9,6 +9,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
+use m3::chain::journal::Journal;
 use m3::chain::report::evaluate_together;
 use m3::chain::runner::run_episode_watched;
 use m3::chain::video::Recorder;
@@ -49,6 +50,11 @@ struct Args {
     /// processes on this machine under mpirun). The report does not depend on it.
     #[arg(long)]
     threads: Option<usize>,
+    /// Journal each episode run's result in OUT/journal as it ends and take the runs already
+    /// journaled there, so an evaluation stopped midway goes on where it stopped (the journal
+    /// goes once the report is written).
+    #[arg(long)]
+    resume: bool,
     /// Also film the first episode of the first method (its first training and evaluation
     /// seeds) as a GIF here: third-person RGB beside head depth.
     #[arg(long)]
@@ -73,13 +79,18 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
     let bar = if workers.is_leader() { ProgressBar::new(share as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:30} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}").expect("a valid template"));
     let threads = threads_per_worker(args.threads, workers);
-    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, None, |method, _| {
+    let journal = args.resume.then(|| args.out.join("journal"));
+    let report = evaluate_together(args.task, args.split, &methods, episodes, &args.seeds, workers, threads, journal.as_deref(), |method, left| {
         bar.set_message(method.to_string());
         bar.inc(1);
+        bar.set_length(bar.position() + left as u64);
     })?;
     bar.finish_and_clear();
     let Some(report) = report else { return Ok(String::new()) };
     let stem = report.write(&args.out)?;
+    if let Some(journal) = &journal {
+        Journal::remove(journal, args.task, args.split)?;
+    }
     let mut filmed = String::new();
     if let (Some(path), Some(method), Some(episode)) = (&args.video, methods.first().and_then(|m| m.first()), episodes.first()) {
         let mut recorder = Recorder::new(args.video_every, args.video_frames);
