@@ -244,7 +244,7 @@ fn a_sharded_study_evaluation_goes_on_from_its_journal() {
     let run = methods[0].fingerprint();
     let journal = sharded.join("evaluation/journal");
     std::fs::create_dir_all(&journal).unwrap();
-    let line = serde_json::json!({ "run": run, "evaluation_seed": 0, "result": first });
+    let line = serde_json::json!({ "run": run, "method": "oracle", "training_seed": null, "evaluation_seed": 0, "result": first });
     std::fs::write(journal.join("prepare_groceries_cross_configuration.rank0.jsonl"), format!("{line}\n")).unwrap();
 
     succeeded(mpirun(2, STUDY).args(run_study(&sharded)).output().unwrap());

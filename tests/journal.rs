@@ -1,7 +1,8 @@
 //! An evaluation's journal: an evaluation that resumes runs only the episode runs missing from
 //! its journal and writes the same report as one that ran straight through; a torn last line
 //! (a process killed mid-write) is dropped and its episode runs again; a method whose configs
-//! changed gets no other method's results; a corrupt line is a one-line error naming the file.
+//! changed gets no other method's results; a corrupt line is a one-line error naming the file;
+//! the runs go episode by episode, every method's alike, and a stopped study says how far they got.
 
 use std::path::{Path, PathBuf};
 
@@ -74,5 +75,41 @@ fn a_corrupt_journal_line_is_a_one_line_error_that_names_the_file() {
     let message = evaluate(Path::new("configs/methods/oracle.toml"), &journal).err().unwrap().to_string();
     assert!(message.contains("rank1.jsonl") && message.contains("line 1") && !message.contains('\n'), "{message}");
     assert!(std::fs::read(&file).unwrap().starts_with(b"{\"run\": 1"), "the journal is left as it was");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_stopped_evaluation_holds_the_same_episodes_of_every_method_and_its_study_says_so() {
+    let dir = scratch("order");
+    let journal = dir.join("out/evaluation/journal");
+    let renamed = dir.join("renamed.toml");
+    std::fs::write(&renamed, std::fs::read_to_string("configs/methods/oracle.toml").unwrap().replace("name = \"oracle\"", "name = \"renamed\"")).unwrap();
+    let methods = vec![Method::every_seed(Path::new("configs/methods/oracle.toml")).unwrap(), Method::every_seed(&renamed).unwrap()];
+    let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap();
+    let mut order = Vec::new();
+    evaluate_together(Task::SetTable, Split::CrossConfiguration, &methods, &episodes[..1], &[3, 4], &Solo, 1, Some(&journal), |name, _| order.push(name.to_string()))
+        .unwrap();
+    assert_eq!(order, ["oracle", "renamed", "oracle", "renamed"], "each seed's start with every method before the next");
+
+    // Stopped after the first seed: the study says how far its evaluation got, per method.
+    let file = journal.join("set_table_cross_configuration.rank0.jsonl");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let kept: Vec<&str> = text.lines().take(2).collect();
+    std::fs::write(&file, kept.join("\n") + "\n").unwrap();
+    let study = dir.join("study.toml");
+    std::fs::write(
+        &study,
+        format!(
+            "tasks = [\"set_table\"]\nmethods = [\"configs/methods/oracle.toml\", \"{}\"]\ntrain = \"configs/train/cpu.toml\"\nsplits = [\"cross_configuration\"]\nepisodes = 1\nevaluation_seeds = [3, 4]\n",
+            renamed.display()
+        ),
+    )
+    .unwrap();
+    let config = m3::chain::study::StudyConfig::from_file(&study).unwrap();
+    let said = m3::chain::study::status(&config, &dir.join("out")).unwrap();
+    let (_, entries) = Journal::open(&journal, Task::SetTable, Split::CrossConfiguration, 0).unwrap();
+    let full = |e: &m3::chain::journal::Entry| if e.result.stages_completed == e.result.stages { "100.0" } else { "0.0" };
+    let expected = format!("set_table cross_configuration: 2 of 4 episode runs journaled (oracle 1 runs, {}% full-task; renamed 1 runs, {}% full-task)", full(&entries[0]), full(&entries[1]));
+    assert!(said.contains(&expected), "{said}");
     let _ = std::fs::remove_dir_all(&dir);
 }

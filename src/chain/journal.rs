@@ -27,6 +27,10 @@ use crate::episode::{Split, Task};
 pub struct Entry {
     /// The method run's fingerprint (one training seed's skills).
     pub run: u32,
+    /// The method's name and training seed, for a person reading the journal (`run-study
+    /// --status`); the fingerprint is what counts.
+    pub method: String,
+    pub training_seed: Option<u64>,
     pub evaluation_seed: u64,
     pub result: EpisodeResult,
 }

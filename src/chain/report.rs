@@ -123,13 +123,17 @@ pub fn evaluate_together(
         }
         None => None,
     };
-    let left: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
+    // The runs left, episode by episode (each with every seed and method run): a stopped
+    // evaluation's journal then holds the same episodes of every method.
+    let mut left: Vec<usize> = (0..jobs.len()).filter(|&i| results[i].is_none()).collect();
+    left.sort_by_key(|&i| (i % episodes.len().max(1), i / episodes.len().max(1) % seeds.len().max(1), i));
     let indices: Vec<usize> = left.iter().copied().skip(workers.rank()).step_by(workers.count()).collect();
     let mut left_here = indices.len();
     let mine = run_in_parallel(&jobs, &indices, threads, |index, result| {
         if let Some(journal) = journal.as_mut() {
             let (method, evaluation_seed, _) = jobs[index];
-            journal.append(&Entry { run: method.fingerprint(), evaluation_seed, result: result.clone() })?;
+            let entry = Entry { run: method.fingerprint(), method: method.name.clone(), training_seed: method.training_seed, evaluation_seed, result: result.clone() };
+            journal.append(&entry)?;
         }
         left_here -= 1;
         on_episode(&jobs[index].0.name, left_here);

@@ -291,10 +291,22 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
                 "reported".to_string()
             } else {
                 let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?.len().min(config.episodes);
-                let journaled = Journal::entries(&reports.join("journal"), task, split)?.len();
-                match journaled {
-                    0 => format!("not started ({} episode runs)", runs_per_episode * episodes),
-                    n => format!("{n} of {} episode runs journaled", runs_per_episode * episodes),
+                let journaled = Journal::entries(&reports.join("journal"), task, split)?;
+                let total = runs_per_episode * episodes;
+                if journaled.is_empty() {
+                    format!("not started ({total} episode runs)")
+                } else {
+                    // Per method: runs journaled, and of those the full-task completions.
+                    let mut methods: Vec<(String, usize, usize)> = Vec::new();
+                    for entry in &journaled {
+                        let full = usize::from(entry.result.stages_completed == entry.result.stages);
+                        match methods.iter_mut().find(|(name, ..)| *name == entry.method) {
+                            Some((_, runs, done)) => (*runs, *done) = (*runs + 1, *done + full),
+                            None => methods.push((entry.method.clone(), 1, full)),
+                        }
+                    }
+                    let so_far = methods.iter().map(|(name, runs, done)| format!("{name} {runs} runs, {:.1}% full-task", 100.0 * *done as f64 / *runs as f64)).collect::<Vec<_>>();
+                    format!("{} of {total} episode runs journaled ({})", journaled.len(), so_far.join("; "))
                 }
             };
             text.push_str(&format!("  {} {}: {state}\n", task.name(), split.name()));
