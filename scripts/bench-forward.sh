@@ -4,15 +4,7 @@
 # from the difference of two call counts under valgrind. A control step (`EnvState::control_step`)
 # makes 4 mj_step and 2 mj_forward calls; the last column is what it would cost with the two
 # forwards cut to the kinematics, as a share of what it costs now.
-set -euo pipefail
-cd "$(dirname "$0")/.."
-command -v valgrind >/dev/null || { echo "needs valgrind: apt-get install -y valgrind"; exit 1; }
-bench=$(cargo bench --bench physics --no-run --message-format=json 2>/dev/null \
-  | grep -o '"executable":"[^"]*physics[^"]*"' | tail -1 | cut -d'"' -f4)
-count() { # loop scene calls -> instructions
-  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bench" loop "$1" "$2" "$3" 2>&1 \
-    | sed -n 's/.*Collected : *\([0-9]*\).*/\1/p'
-}
+source "$(dirname "$0")/callgrind-bench.sh"
 per_call() { # loop scene few many -> instructions per call
   echo $(( ($(count "$1" "$2" "$4") - $(count "$1" "$2" "$3")) / ($4 - $3) ))
 }

@@ -2,15 +2,7 @@
 # The wrapper's cost per mj_step in instructions, which machine noise cannot change: counts the
 # instructions of the direct FFI loop and of the wrapper loop under valgrind for two step counts,
 # and reports the per-step difference (the second count minus the first cancels model loading).
-set -euo pipefail
-cd "$(dirname "$0")/.."
-command -v valgrind >/dev/null || { echo "needs valgrind: apt-get install -y valgrind"; exit 1; }
-bench=$(cargo bench --bench physics --no-run --message-format=json 2>/dev/null \
-  | grep -o '"executable":"[^"]*physics[^"]*"' | tail -1 | cut -d'"' -f4)
-count() { # loop scene steps -> instructions
-  valgrind --tool=callgrind --callgrind-out-file=/dev/null "$bench" loop "$1" "$2" "$3" 2>&1 \
-    | sed -n 's/.*Collected : *\([0-9]*\).*/\1/p'
-}
+source "$(dirname "$0")/callgrind-bench.sh"
 echo "| scene | direct, instructions per step | wrapper, instructions per step | wrapper / direct (speed) |"
 echo "|---|---|---|---|"
 for scene in "mjcf/arm.xml 200 1200" "mjcf/clutter.xml 20 120"; do
