@@ -53,9 +53,8 @@ impl Journal {
     /// (`rank`) for appending, first cutting off a torn last line.
     pub fn open(dir: &Path, task: Task, split: Split, rank: usize) -> Result<(Journal, Vec<Entry>), ChainError> {
         std::fs::create_dir_all(dir).map_err(|e| fail(dir, e.to_string()))?;
-        let entries = Journal::entries(dir, task, split)?;
         let path = dir.join(format!("{}.rank{rank}.jsonl", stem(task, split)));
-        let whole = if path.exists() { read(&path)?.1 } else { 0 };
+        let (entries, whole) = scan(dir, task, split, &path)?;
         let file = OpenOptions::new().create(true).append(true).open(&path).map_err(|e| fail(&path, e.to_string()))?;
         file.set_len(whole).map_err(|e| fail(&path, e.to_string()))?;
         Ok((Journal { path, file }, entries))
@@ -64,13 +63,10 @@ impl Journal {
     /// Every worker's journaled runs of `task` and `split` in `dir` (none where it has none),
     /// leaving the files as they are.
     pub fn entries(dir: &Path, task: Task, split: Split) -> Result<Vec<Entry>, ChainError> {
-        let mut entries = Vec::new();
-        if dir.exists() {
-            for path in files(dir, task, split)? {
-                entries.extend(read(&path)?.0);
-            }
+        if !dir.exists() {
+            return Ok(Vec::new());
         }
-        Ok(entries)
+        Ok(scan(dir, task, split, Path::new(""))?.0)
     }
 
     /// Appends `entry` as one line, in one write.
@@ -114,6 +110,21 @@ fn files(dir: &Path, task: Task, split: Split) -> Result<Vec<PathBuf>, ChainErro
     }
     paths.sort();
     Ok(paths)
+}
+
+/// Every worker's entries of `task` and `split` in `dir`, and the length of the whole lines of
+/// `own` (0 where it is not among them), each file read once.
+fn scan(dir: &Path, task: Task, split: Split, own: &Path) -> Result<(Vec<Entry>, u64), ChainError> {
+    let mut entries = Vec::new();
+    let mut own_whole = 0;
+    for path in files(dir, task, split)? {
+        let (theirs, whole) = read(&path)?;
+        if path == own {
+            own_whole = whole;
+        }
+        entries.extend(theirs);
+    }
+    Ok((entries, own_whole))
 }
 
 /// The entries of one journal file and the length of its whole lines (a last line without its

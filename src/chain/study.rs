@@ -68,11 +68,28 @@ impl TrainingJob {
         self.checkpoint.parent().map_or_else(|| PathBuf::from("."), Path::to_path_buf)
     }
 
+    /// The run's `summary.json`, where it has a readable one (a finished training writes it).
+    fn summary(&self) -> Option<serde_json::Value> {
+        std::fs::read_to_string(self.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok())
+    }
+
     /// Trained to `total_steps`: the run's summary says so and holds its final evaluation.
     fn finished(&self, total_steps: u64) -> bool {
-        let Ok(text) = std::fs::read_to_string(self.out().join("summary.json")) else { return false };
-        serde_json::from_str::<serde_json::Value>(&text).is_ok_and(|s| s["final_evaluation"].is_object() && s["env_steps"].as_u64().is_some_and(|n| n >= total_steps))
+        self.summary().is_some_and(|s| finished_summary(&s, total_steps))
     }
+}
+
+/// Whether a run's summary is that of a training to `total_steps`, with its final evaluation.
+fn finished_summary(summary: &serde_json::Value, total_steps: u64) -> bool {
+    summary["final_evaluation"].is_object() && summary["env_steps"].as_u64().is_some_and(|n| n >= total_steps)
+}
+
+/// A run summary's held-out success and training time, as the reports show them ("—" where it
+/// has none).
+fn held_out_and_time(summary: Option<&serde_json::Value>) -> (String, String) {
+    let held_out = summary.and_then(|s| s["final_evaluation"]["success_rate"].as_f64()).map_or("—".to_string(), |r| format!("{:.0}%", 100.0 * r));
+    let time = summary.and_then(|s| s["seconds"].as_f64()).map_or("—".to_string(), |s| format!("{:.0} min", s / 60.0));
+    (held_out, time)
 }
 
 /// Every learned skill that the study's methods chain on its tasks, once per training seed
@@ -258,14 +275,14 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
 pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
     let train = TrainConfig::from_file(&config.train)?;
     let jobs = training_jobs(config)?;
-    let finished = jobs.iter().filter(|j| j.finished(train.total_steps)).count();
-    let mut text = format!("training: {finished} of {} runs finished\n", jobs.len());
+    let mut finished = 0;
+    let mut lines = String::new();
     for job in &jobs {
-        let state = if job.finished(train.total_steps) {
-            let summary: serde_json::Value = std::fs::read_to_string(job.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default();
-            let success = summary["final_evaluation"]["success_rate"].as_f64().map_or("?".into(), |r| format!("{:.0}%", 100.0 * r));
-            let minutes = summary["seconds"].as_f64().unwrap_or(0.0) / 60.0;
-            format!("finished, {success} held out, {minutes:.0} min")
+        let summary = job.summary().filter(|s| finished_summary(s, train.total_steps));
+        let state = if let Some(summary) = &summary {
+            finished += 1;
+            let (held_out, time) = held_out_and_time(Some(summary));
+            format!("finished, {held_out} held out, {time}")
         } else if job.checkpoint.exists() {
             match Checkpoint::load(&job.checkpoint) {
                 Ok(c) => {
@@ -277,15 +294,16 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
         } else {
             "not started".into()
         };
-        text.push_str(&format!("  {}: {state}\n", job.checkpoint.display()));
+        lines.push_str(&format!("  {}: {state}\n", job.checkpoint.display()));
     }
+    let mut text = format!("training: {finished} of {} runs finished\n{lines}", jobs.len());
     let reports = out.join("evaluation");
     text.push_str("evaluation:\n");
+    let mut runs_per_episode = 0;
+    for path in &config.methods {
+        runs_per_episode += MethodConfig::from_file(path)?.training_seeds.len().max(1) * config.evaluation_seeds.len();
+    }
     for &task in &config.tasks {
-        let mut runs_per_episode = 0;
-        for path in &config.methods {
-            runs_per_episode += MethodConfig::from_file(path)?.training_seeds.len().max(1) * config.evaluation_seeds.len();
-        }
         for &split in &config.splits {
             let state = if report_path(&reports, task, split).exists() {
                 "reported".to_string()
@@ -401,9 +419,7 @@ fn summarize(config: &StudyConfig, reports: &Path, jobs: &[TrainingJob], timings
     }
     md.push_str("## Training\n\nThe training time is the run's own clock, over all its resumes.\n\n| skill | seed | checkpoint | held-out success | training time | learning curve |\n|---|---|---|---|---|---|\n");
     for job in jobs {
-        let summary: Option<serde_json::Value> = std::fs::read_to_string(job.out().join("summary.json")).ok().and_then(|t| serde_json::from_str(&t).ok());
-        let held_out = summary.as_ref().and_then(|s| s["final_evaluation"]["success_rate"].as_f64()).map_or("—".to_string(), |r| format!("{:.0}%", 100.0 * r));
-        let time = summary.as_ref().and_then(|s| s["seconds"].as_f64()).map_or("—".to_string(), |s| format!("{:.0} min", s / 60.0));
+        let (held_out, time) = held_out_and_time(job.summary().as_ref());
         let curve = job.out().join("learning_curve.png");
         md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | `{}` |\n", job.skill.display(), job.seed, job.checkpoint.display(), curve.display()));
     }
