@@ -184,6 +184,7 @@ fn whole_training(name: &str, skill: &EnvConfig, mut config: TrainConfig, update
 
 /// `cargo bench --bench learner [ops] [learner] [training]`: the named parts, or all.
 fn main() {
+    m3::cli::count_cores_once();
     keep_freed_memory();
     let parts: Vec<String> = std::env::args().skip(1).filter(|a| ["ops", "learner", "training"].contains(&a.as_str())).collect();
     let wants = |part: &str| parts.is_empty() || parts.iter().any(|p| p == part);

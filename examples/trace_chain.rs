@@ -79,6 +79,7 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
 }
 
 fn main() -> ExitCode {
+    m3::cli::count_cores_once();
     match run() {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

@@ -1,9 +1,29 @@
-//! What every binary does at the end: print its summary line, or its error on one line.
+//! What every binary does at the start (count the cores once) and at the end (print its
+//! summary line, or its error on one line).
 
 use std::io::Write;
 use std::process::ExitCode;
 
 use crate::distributed::Workers;
+
+/// Candle asks for its thread count on every matrix product, and without `RAYON_NUM_THREADS`
+/// it counts the physical cores by reading the whole of /proc/cpuinfo each time
+/// (`num_cpus::get_physical`): about 5% of an evaluation's time here, where every control step
+/// runs a policy of small products one at a time, and more on a machine with more cores. This
+/// sets the variable once, to the count candle would have read, after building rayon's global
+/// pool at its own default size (all logical cores, which the variable would otherwise change),
+/// so every thread count, and every result, stays what it was. A variable the user set is left
+/// alone. Call it first in `main`, before any other thread starts.
+pub fn count_cores_once() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_some() {
+        return;
+    }
+    let candle_threads = candle_core::utils::get_num_threads();
+    // Fails only if the pool exists already, and then its size is settled anyway.
+    let _ = rayon::ThreadPoolBuilder::new().build_global();
+    // SAFETY: called first in `main`, while this is the only thread reading the environment.
+    unsafe { std::env::set_var("RAYON_NUM_THREADS", candle_threads.to_string()) };
+}
 
 /// The result of a binary's work: a summary line for stdout, or an error for stderr.
 pub type Outcome = Result<String, Box<dyn std::error::Error>>;

@@ -87,6 +87,7 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
+    m3::cli::count_cores_once();
     let args = Args::parse();
     match launch() {
         Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
