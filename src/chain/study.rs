@@ -262,7 +262,7 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
         }
     }
     if workers.is_leader() {
-        let summary = summarize(config, &reports, &training_jobs(config)?, &timings)?;
+        let summary = summarize(config, out, &reports, &training_jobs(config)?, &timings)?;
         crate::io::write_atomic(&out.join("study.md"), summary.as_bytes())?;
     }
     Ok(progress)
@@ -354,6 +354,20 @@ fn report_path(dir: &Path, task: Task, split: Split) -> PathBuf {
     dir.join(format!("{}_{}.json", task.name(), split.name()))
 }
 
+/// `target` (relative to the working directory, or absolute) as a link from a file in `dir`:
+/// relative when both are, so a report under `out/study` still finds `checkpoints/…` when the
+/// repository is moved or the report is copied to a folder as deep (`docs/study`).
+fn link_from(dir: &Path, target: &Path) -> PathBuf {
+    let plain = |p: &Path| p.components().all(|c| matches!(c, std::path::Component::Normal(_) | std::path::Component::CurDir));
+    if target.is_absolute() || !plain(dir) || !plain(target) {
+        return std::path::absolute(target).unwrap_or_else(|_| target.to_path_buf());
+    }
+    let up = dir.components().filter(|c| matches!(c, std::path::Component::Normal(_))).count();
+    let mut link: PathBuf = std::iter::repeat_n("..", up).collect();
+    link.push(target);
+    link
+}
+
 /// The paper's average success over its three tasks (cross-configuration, cross-layout), by
 /// method config name (`hab-m3-facts.md`).
 const PAPER: [(&str, &str, f64, f64); 11] = [
@@ -373,7 +387,7 @@ const PAPER: [(&str, &str, f64, f64); 11] = [
 /// The study's report: each method's full-task success (the last stage's progressive
 /// completion) averaged over the tasks, per split, beside the paper's; the per-task tables and
 /// plots; the training runs with their learning curves; how long each stage took.
-fn summarize(config: &StudyConfig, reports: &Path, jobs: &[TrainingJob], timings: &Timings) -> Result<String, ChainError> {
+fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJob], timings: &Timings) -> Result<String, ChainError> {
     // Per method name, per split: the tasks' full-task successes.
     let mut names: Vec<String> = Vec::new();
     let mut success: Vec<Vec<Vec<f64>>> = Vec::new();
@@ -421,11 +435,27 @@ fn summarize(config: &StudyConfig, reports: &Path, jobs: &[TrainingJob], timings
     for job in jobs {
         let (held_out, time) = held_out_and_time(job.summary().as_ref());
         let curve = job.out().join("learning_curve.png");
-        md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | `{}` |\n", job.skill.display(), job.seed, job.checkpoint.display(), curve.display()));
+        let curve = if curve.exists() { format!("[plot]({})", link_from(out, &curve).display()) } else { "—".to_string() };
+        md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | {curve} |\n", job.skill.display(), job.seed, job.checkpoint.display()));
     }
     md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
     for (what, seconds) in &timings.stages {
         md.push_str(&format!("| {what} | {seconds:.0} |\n"));
     }
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_report_links_to_the_repository_relatively_where_it_can() {
+        let curve = Path::new("checkpoints/cpu/pick_mobile/seed0/learning_curve.png");
+        assert_eq!(link_from(Path::new("out/study"), curve), Path::new("../../checkpoints/cpu/pick_mobile/seed0/learning_curve.png"));
+        assert_eq!(link_from(Path::new("./report"), curve), Path::new("../checkpoints/cpu/pick_mobile/seed0/learning_curve.png"));
+        let absolute = link_from(Path::new("/tmp/study"), curve);
+        assert!(absolute.is_absolute() && absolute.ends_with(curve), "{absolute:?}");
+        assert!(link_from(Path::new("../elsewhere"), curve).is_absolute(), "a report outside the working directory gets absolute links");
+    }
 }
