@@ -87,6 +87,25 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
 }
 
 #[test]
+fn a_corrupt_checkpoint_is_reported_by_status_and_stops_the_study_with_one_line() {
+    let dir = scratch("corrupt");
+    let config = StudyConfig::from_file(&tiny_study(&dir)).unwrap();
+    let jobs = training_jobs(&config).unwrap();
+    std::fs::create_dir_all(jobs[0].checkpoint.parent().unwrap()).unwrap();
+    std::fs::write(&jobs[0].checkpoint, b"not a checkpoint").unwrap();
+    let out = dir.join("out");
+    let text = status(&config, &out).unwrap();
+    let line = text.lines().find(|l| l.contains("seed0/checkpoint.safetensors")).unwrap();
+    assert!(line.contains(": unreadable (checkpoint "), "{text}");
+    assert!(text.starts_with("training: 0 of 1 runs finished\n"), "{text}");
+
+    let message = run_study(&config, &out, 2, &Solo, &mut Quiet).err().expect("a study cannot go on from a corrupt checkpoint").to_string();
+    assert!(message.contains("checkpoint.safetensors") && !message.contains('\n'), "{message}");
+    assert_eq!(std::fs::read(&jobs[0].checkpoint).unwrap(), b"not a checkpoint", "the file is left as it was");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_study_config_it_cannot_use_is_a_one_line_error() {
     let dir = scratch("bad");
     let path = dir.join("study.toml");
