@@ -25,6 +25,17 @@ pub fn count_cores_once() {
     unsafe { std::env::set_var("RAYON_NUM_THREADS", candle_threads.to_string()) };
 }
 
+/// The whole `main` of a binary that may run as one of several MPI workers: counts the cores
+/// once, parses its arguments, joins the job (or runs alone) and finishes with `run`'s outcome.
+pub fn main_of_worker<Args: clap::Parser>(run: impl FnOnce(&Args, &dyn Workers) -> Outcome) -> ExitCode {
+    count_cores_once();
+    let args = Args::parse();
+    match crate::distributed::launch() {
+        Ok(workers) => finish_together(run(&args, workers.as_ref()), workers.as_ref()),
+        Err(e) => finish(Err(e.into())),
+    }
+}
+
 /// The result of a binary's work: a summary line for stdout, or an error for stderr.
 pub type Outcome = Result<String, Box<dyn std::error::Error>>;
 

@@ -14,7 +14,7 @@ use m3::chain::report::evaluate_together;
 use m3::chain::runner::run_episode_watched;
 use m3::chain::video::Recorder;
 use m3::chain::Method;
-use m3::distributed::{Workers, launch, threads_per_worker};
+use m3::distributed::{Workers, threads_per_worker};
 use m3::episode::{Split, Task, read_episodes, split_path};
 
 #[derive(Parser, Debug)]
@@ -102,10 +102,5 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
-    m3::cli::count_cores_once();
-    let args = Args::parse();
-    match launch() {
-        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
-        Err(e) => m3::cli::finish(Err(e.into())),
-    }
+    m3::cli::main_of_worker(run)
 }

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::chain::study::{StudyConfig, StudyWatcher, run_study, status};
-use m3::distributed::{Workers, launch, threads_per_worker};
+use m3::distributed::{Workers, threads_per_worker};
 use m3::rl::train::keep_freed_memory;
 
 #[derive(Parser, Debug)]
@@ -87,10 +87,5 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
-    m3::cli::count_cores_once();
-    let args = Args::parse();
-    match launch() {
-        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
-        Err(e) => m3::cli::finish(Err(e.into())),
-    }
+    m3::cli::main_of_worker(run)
 }

@@ -9,7 +9,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::rl::config::TrainConfig;
-use m3::distributed::{Workers, launch, threads_per_worker};
+use m3::distributed::{Workers, threads_per_worker};
 use m3::rl::train::{TrainOptions, keep_freed_memory, train_together};
 use m3::task::EnvConfig;
 
@@ -89,10 +89,5 @@ fn run(args: &Args, workers: &dyn Workers) -> m3::cli::Outcome {
 }
 
 fn main() -> ExitCode {
-    m3::cli::count_cores_once();
-    let args = Args::parse();
-    match launch() {
-        Ok(workers) => m3::cli::finish_together(run(&args, workers.as_ref()), workers.as_ref()),
-        Err(e) => m3::cli::finish(Err(e.into())),
-    }
+    m3::cli::main_of_worker(run)
 }
