@@ -131,6 +131,16 @@ fn evaluation_with_the_same_seeds_gives_identical_json_on_any_number_of_threads_
     assert_eq!(runs.iter().map(|r| r.evaluation_seed).collect::<Vec<_>>(), vec![3, 4]);
     let table = first.table();
     assert_eq!(table.lines().count(), 2 + first.methods[0].stages.len(), "{table}");
+    // Every plan step's run is counted once, under its kind, and its endings add up to all of them.
+    let endings = first.endings_table();
+    let outcomes: usize = runs.iter().flat_map(|r| &r.episodes).map(|e| e.outcomes.len()).sum();
+    let rows: Vec<Vec<&str>> = endings.lines().skip(2).map(|row| row.split('|').map(str::trim).collect()).collect();
+    assert_eq!(rows.iter().map(|cells| cells[3].parse::<usize>().unwrap()).sum::<usize>(), outcomes, "{endings}");
+    for cells in &rows {
+        let shares: f64 = cells[4..8].iter().map(|c| c.trim_end_matches('%').parse::<f64>().unwrap()).sum();
+        assert!((shares - 100.0).abs() < 0.5, "{endings}");
+    }
+    assert!(rows.iter().any(|cells| cells[2] == "Navigate") && rows.iter().any(|cells| cells[2] == "Open_dr"), "{endings}");
 
     let apartment = m3::scene::Apartment::new(episodes[0].scene.macro_id, episodes[0].scene.micro_id).unwrap();
     let (a, b) = (apartment.random_robot_start(3), apartment.random_robot_start(4));

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::journal::{Entry, Journal};
-use super::runner::{ChainError, EpisodeResult, Method, run_episode};
+use super::runner::{ChainError, Ending, EpisodeResult, Method, run_episode};
 use super::stages::stages;
 use crate::distributed::{DistributedError, Solo, Workers};
 use crate::episode::{Episode, Split, Task};
@@ -241,12 +241,43 @@ impl Report {
         table
     }
 
-    /// Writes `dir/TASK_SPLIT.{md,json,png}` atomically; returns `dir/TASK_SPLIT`.
+    /// Where the chains stop: per method and kind of skill (a plan step's label up to its
+    /// parenthesis), how its runs ended, in % of them, and their mean length. "done" is the
+    /// runner's termination rule for the skill (Pick's: something held and the arm back at
+    /// rest; not a check of success); a skill that runs to its time limit hands the next one a
+    /// state it did not reach.
+    pub fn endings_table(&self) -> String {
+        const ENDINGS: [Ending; 4] = [Ending::Done, Ending::TimeLimit, Ending::TaskLimit, Ending::Diverged];
+        let mut table = format!("| method | skill | runs | {} | mean steps |\n|---|---|---|{}---|\n", ENDINGS.map(|e| e.to_string()).join(" | "), "---|".repeat(ENDINGS.len()));
+        for m in &self.methods {
+            // Per kind of skill, in plan order: its runs' endings and steps.
+            let mut kinds: Vec<(&str, [usize; ENDINGS.len()], usize)> = Vec::new();
+            for outcome in m.runs.iter().flat_map(|r| &r.episodes).flat_map(|e| &e.outcomes) {
+                let kind = outcome.step.split('(').next().unwrap_or(&outcome.step);
+                let i = kinds.iter().position(|k| k.0 == kind).unwrap_or_else(|| {
+                    kinds.push((kind, [0; ENDINGS.len()], 0));
+                    kinds.len() - 1
+                });
+                kinds[i].1[ENDINGS.iter().position(|e| *e == outcome.ending).expect("every ending is listed")] += 1;
+                kinds[i].2 += outcome.steps;
+            }
+            for (kind, counts, steps) in kinds {
+                let runs: usize = counts.iter().sum();
+                let shares: Vec<String> = counts.iter().map(|&c| format!("{:.1}%", 100.0 * c as f64 / runs as f64)).collect();
+                table.push_str(&format!("| {} | {kind} | {runs} | {} | {:.0} |\n", m.method, shares.join(" | "), steps as f64 / runs as f64));
+            }
+        }
+        table
+    }
+
+    /// Writes `dir/TASK_SPLIT.{md,json,png}` atomically (the Markdown: the stage table, then
+    /// the endings table); returns `dir/TASK_SPLIT`.
     pub fn write(&self, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
         let stem = dir.join(format!("{}_{}", self.task.name(), self.split.name()));
         let with = |extension: &str| stem.with_extension(extension);
         crate::io::write_atomic(&with("json"), serde_json::to_string_pretty(self).expect("plain data serializes").as_bytes())?;
-        crate::io::write_atomic(&with("md"), self.table().as_bytes())?;
+        let markdown = format!("{}\nHow each kind of skill's runs ended (\"done\": the runner's termination rule for it, e.g. Pick's: something held and the arm back at rest; \"time limit\": the skill's maximum steps; \"task limit\": the task's):\n\n{}", self.table(), self.endings_table());
+        crate::io::write_atomic(&with("md"), markdown.as_bytes())?;
         let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
         let title = format!("{} ({}, {} episodes)", self.task.name(), self.split.name(), self.episodes);
         let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: (0.0, 100.0), x_names: Some(&names), legend: Corner::LowerLeft };
