@@ -42,8 +42,9 @@ struct Args {
     /// paper: 3, each with every training seed).
     #[arg(long, value_delimiter = ',', default_values_t = [0u64])]
     seeds: Vec<u64>,
-    /// Directory of the report: TASK_SPLIT.md (the stage table, and how each kind of skill's runs ended), .json (every stage's rate, every
-    /// run and episode) and .png (completion per stage, one line per method), written atomically.
+    /// Directory of the report: TASK_SPLIT.md (the stage table, and how each kind of skill's
+    /// runs ended), .json (every stage's rate, every run and episode) and .png (completion per
+    /// stage, one line per method), written atomically.
     #[arg(long, default_value = "out/evaluation")]
     out: PathBuf,
     /// Episodes run at a time, each on its own thread (default: every core, shared among the
