@@ -368,6 +368,9 @@ fn link_from(dir: &Path, target: &Path) -> PathBuf {
     link
 }
 
+/// The paper's training budget of every skill run (`hab-m3-facts.md`: 100M steps per skill).
+const PAPER_STEPS: f64 = 100e6;
+
 /// The paper's average success over its three tasks (cross-configuration, cross-layout), by
 /// method config name (`hab-m3-facts.md`).
 const PAPER: [(&str, &str, f64, f64); 11] = [
@@ -386,7 +389,8 @@ const PAPER: [(&str, &str, f64, f64); 11] = [
 
 /// The study's report: each method's full-task success (the last stage's progressive
 /// completion) averaged over the tasks, per split, beside the paper's; the per-task tables and
-/// plots; the training runs with their learning curves; how long each stage took.
+/// plots; the training runs with their learning curves; those runs scaled to the paper's
+/// budget at their own rates; how long each stage took.
 fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJob], timings: &Timings) -> Result<String, ChainError> {
     // Per method name, per split: the tasks' full-task successes.
     let mut names: Vec<String> = Vec::new();
@@ -432,11 +436,27 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
         }
     }
     md.push_str("## Training\n\nThe training time is the run's own clock, over all its resumes.\n\n| skill | seed | checkpoint | held-out success | training time | learning curve |\n|---|---|---|---|---|---|\n");
+    // Per trained run: (its steps, its training time), to scale to the paper's budget below.
+    let mut measured: Vec<(f64, f64)> = Vec::new();
     for job in jobs {
-        let (held_out, time) = held_out_and_time(job.summary().as_ref());
+        let summary = job.summary();
+        if let Some((steps, seconds)) = summary.as_ref().and_then(|s| Some((s["env_steps"].as_f64()?, s["seconds"].as_f64()?))).filter(|&(n, t)| n > 0.0 && t > 0.0) {
+            measured.push((steps, seconds));
+        }
+        let (held_out, time) = held_out_and_time(summary.as_ref());
         let curve = job.out().join("learning_curve.png");
         let curve = if curve.exists() { format!("[plot]({})", link_from(out, &curve).display()) } else { "—".to_string() };
         md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | {curve} |\n", job.skill.display(), job.seed, job.checkpoint.display()));
+    }
+    if !measured.is_empty() {
+        let days: f64 = measured.iter().map(|&(steps, seconds)| PAPER_STEPS / (steps / seconds) / 86_400.0).sum();
+        let mean_rate = measured.iter().map(|&(steps, _)| steps).sum::<f64>() / measured.iter().map(|&(_, seconds)| seconds).sum::<f64>();
+        md.push_str(&format!(
+            "\n## At the paper's budget\n\nThe paper trains every skill run for {:.0}M steps. At each of the {} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step).\n",
+            PAPER_STEPS / 1e6,
+            measured.len(),
+            PAPER_STEPS / 1e6,
+        ));
     }
     md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
     for (what, seconds) in &timings.stages {
