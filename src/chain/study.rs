@@ -451,11 +451,9 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
     if !measured.is_empty() {
         let days: f64 = measured.iter().map(|&(steps, seconds)| PAPER_STEPS / (steps / seconds) / 86_400.0).sum();
         let mean_rate = measured.iter().map(|&(steps, _)| steps).sum::<f64>() / measured.iter().map(|&(_, seconds)| seconds).sum::<f64>();
+        let (millions, runs) = (PAPER_STEPS / 1e6, measured.len());
         md.push_str(&format!(
-            "\n## At the paper's budget\n\nThe paper trains every skill run for {:.0}M steps. At each of the {} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step).\n",
-            PAPER_STEPS / 1e6,
-            measured.len(),
-            PAPER_STEPS / 1e6,
+            "\n## At the paper's budget\n\nThe paper trains every skill run for {millions:.0}M steps. At each of the {runs} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {millions:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step).\n"
         ));
     }
     md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
