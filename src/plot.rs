@@ -1,4 +1,4 @@
-//! Line charts as PNG: learning curves (success against steps) and the paper's
+//! Line charts as PNG: learning curves (success and return against steps) and the paper's
 //! progressive-completion figure (stages against completion, one line per method).
 //!
 //! Text is drawn with DejaVu Sans, embedded (assets/fonts, with its licence), so a chart
@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 
@@ -46,67 +47,87 @@ const COLOURS: [RGBColor; 6] = [RGBColor(31, 119, 180), RGBColor(255, 127, 14), 
 
 /// Draws `series` as lines with points and writes the PNG to `path` atomically.
 pub fn line_chart(path: &Path, chart: &Chart, series: &[Series]) -> Result<(), IoError> {
+    stacked_line_charts(path, &[(chart, series)])
+}
+
+/// Draws each panel's series as its own chart, the panels one above the other on a shared
+/// width (a learning curve's success over its return), and writes the PNG to `path`
+/// atomically.
+pub fn stacked_line_charts(path: &Path, panels: &[(&Chart, &[Series])]) -> Result<(), IoError> {
     let fail = |e: String| IoError::Encode { path: path.to_path_buf(), message: e };
     plotters::style::register_font(FONT_NAME, FontStyle::Normal, FONT).map_err(|_| fail("the embedded font does not parse".into()))?;
-    let mut pixels = vec![255u8; (WIDTH * HEIGHT * 3) as usize];
+    let height = HEIGHT * panels.len().max(1) as u32;
+    let mut pixels = vec![255u8; (WIDTH * height * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, HEIGHT)).into_drawing_area();
-        let (x_min, x_max) = series
-            .iter()
-            .flat_map(|s| s.points.iter().map(|p| p.0))
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
-        let (x_min, x_max) = if x_min.is_finite() && x_max > x_min { (x_min, x_max) } else { (0.0, 1.0) };
-        let pad = if chart.x_names.is_some() { 0.3 } else { 0.0 };
-        let mut context = ChartBuilder::on(&root)
-            .caption(chart.title, (FONT_NAME, 22))
-            .margin(15)
-            .x_label_area_size(if chart.x_names.is_some() { 90 } else { 45 })
-            .y_label_area_size(60)
-            .build_cartesian_2d((x_min - pad)..(x_max + pad), chart.y_range.0..chart.y_range.1)
-            .map_err(|e| fail(e.to_string()))?;
-        let names = chart.x_names;
-        let format_x = |x: &f64| match names {
-            Some(names) if (x - x.round()).abs() < 1e-9 && x.round() >= 0.0 => names.get(x.round() as usize).cloned().unwrap_or_default(),
-            Some(_) => String::new(),
-            None if x.abs() >= 1e6 => format!("{:.1}M", x / 1e6),
-            None if x.abs() >= 1e4 => format!("{:.0}k", x / 1e3),
-            None if x.abs() >= 1e3 => format!("{:.1}k", x / 1e3),
-            None if (x - x.round()).abs() < 1e-9 => format!("{x:.0}"),
-            None => format!("{x:.2}"),
-        };
-        let mut mesh = context.configure_mesh();
-        mesh.x_desc(chart.x_label)
-            .y_desc(chart.y_label)
-            .label_style((FONT_NAME, 14))
-            .x_label_formatter(&format_x)
-            .light_line_style(RGBColor(235, 235, 235));
-        if let Some(names) = names {
-            mesh.x_labels(names.len() * 2 + 1);
+        let root = BitMapBackend::with_buffer(&mut pixels, (WIDTH, height)).into_drawing_area();
+        for (area, (chart, series)) in root.split_evenly((panels.len().max(1), 1)).iter().zip(panels) {
+            draw_panel(area, chart, series).map_err(fail)?;
         }
-        mesh.draw().map_err(|e| fail(e.to_string()))?;
-        for (i, s) in series.iter().enumerate() {
-            let colour = COLOURS[i % COLOURS.len()];
-            context
-                .draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2)))
-                .map_err(|e| fail(e.to_string()))?
-                .label(s.name.clone())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
-            context.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(|e| fail(e.to_string()))?;
-        }
-        let position = match chart.legend {
-            Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
-            Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
-        };
-        context
-            .configure_series_labels()
-            .position(position)
-            .label_font((FONT_NAME, 14))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
-    let image = image::RgbImage::from_raw(WIDTH, HEIGHT, pixels).ok_or_else(|| fail("the chart's buffer has the wrong size".into()))?;
+    let image = image::RgbImage::from_raw(WIDTH, height, pixels).ok_or_else(|| fail("the chart's buffer has the wrong size".into()))?;
     crate::io::save_rgb_png(path, &image)
+}
+
+/// One chart (its axes, lines, points and legend) on `area`; an empty title draws no caption.
+fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, chart: &Chart, series: &[Series]) -> Result<(), String> {
+    let fail = |e: &dyn std::fmt::Display| e.to_string();
+    let (x_min, x_max) = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.0))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
+    let (x_min, x_max) = if x_min.is_finite() && x_max > x_min { (x_min, x_max) } else { (0.0, 1.0) };
+    let pad = if chart.x_names.is_some() { 0.3 } else { 0.0 };
+    let mut builder = ChartBuilder::on(area);
+    if !chart.title.is_empty() {
+        builder.caption(chart.title, (FONT_NAME, 22));
+    }
+    let mut context = builder
+        .margin(15)
+        .x_label_area_size(if chart.x_names.is_some() { 90 } else { 45 })
+        .y_label_area_size(60)
+        .build_cartesian_2d((x_min - pad)..(x_max + pad), chart.y_range.0..chart.y_range.1)
+        .map_err(|e| fail(&e))?;
+    let names = chart.x_names;
+    let format_x = |x: &f64| match names {
+        Some(names) if (x - x.round()).abs() < 1e-9 && x.round() >= 0.0 => names.get(x.round() as usize).cloned().unwrap_or_default(),
+        Some(_) => String::new(),
+        None if x.abs() >= 1e6 => format!("{:.1}M", x / 1e6),
+        None if x.abs() >= 1e4 => format!("{:.0}k", x / 1e3),
+        None if x.abs() >= 1e3 => format!("{:.1}k", x / 1e3),
+        None if (x - x.round()).abs() < 1e-9 => format!("{x:.0}"),
+        None => format!("{x:.2}"),
+    };
+    let mut mesh = context.configure_mesh();
+    mesh.x_desc(chart.x_label)
+        .y_desc(chart.y_label)
+        .label_style((FONT_NAME, 14))
+        .x_label_formatter(&format_x)
+        .light_line_style(RGBColor(235, 235, 235));
+    if let Some(names) = names {
+        mesh.x_labels(names.len() * 2 + 1);
+    }
+    mesh.draw().map_err(|e| fail(&e))?;
+    for (i, s) in series.iter().enumerate() {
+        let colour = COLOURS[i % COLOURS.len()];
+        context
+            .draw_series(LineSeries::new(s.points.iter().copied(), colour.stroke_width(2)))
+            .map_err(|e| fail(&e))?
+            .label(s.name.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2)));
+        context.draw_series(s.points.iter().map(|&p| Circle::new(p, 3, colour.filled()))).map_err(|e| fail(&e))?;
+    }
+    let position = match chart.legend {
+        Corner::UpperLeft => SeriesLabelPosition::UpperLeft,
+        Corner::LowerLeft => SeriesLabelPosition::LowerLeft,
+    };
+    context
+        .configure_series_labels()
+        .position(position)
+        .label_font((FONT_NAME, 14))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| fail(&e))?;
+    Ok(())
 }

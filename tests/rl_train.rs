@@ -122,10 +122,13 @@ fn a_checkpoint_round_trips_exactly_and_a_resumed_run_continues_the_schedule() {
     assert!(wall.windows(2).all(|w| w[1] > w[0]), "{wall:?}");
     assert!(wall[2] > checkpoint.metadata.progress.seconds && checkpoint.metadata.progress.seconds >= wall[1], "{wall:?}");
     assert!(finished.seconds >= wall[3] && finished.seconds > stopped.seconds);
-    // The learning curve is a real PNG, and each run's TensorBoard file holds its file-version
-    // record and one record per update, every one with valid CRC-32C framing.
-    let curve = image::open(out.join("learning_curve.png")).unwrap();
-    assert_eq!((curve.width(), curve.height()), (800, 500));
+    // The learning curve is a real PNG of two panels, success above and return below, each with
+    // its training line drawn (the first series' blue), and each run's TensorBoard file holds
+    // its file-version record and one record per update, every one with valid CRC-32C framing.
+    let curve = image::open(out.join("learning_curve.png")).unwrap().to_rgb8();
+    assert_eq!((curve.width(), curve.height()), (800, 1000));
+    let blue_pixels = |rows: std::ops::Range<u32>| rows.flat_map(|y| (0..800).map(move |x| (x, y))).filter(|&(x, y)| curve.get_pixel(x, y).0 == [31, 119, 180]).count();
+    assert!(blue_pixels(0..500) > 100 && blue_pixels(500..1000) > 100, "{} {}", blue_pixels(0..500), blue_pixels(500..1000));
     let mut records = 0;
     for entry in std::fs::read_dir(&out).unwrap() {
         let path = entry.unwrap().path();

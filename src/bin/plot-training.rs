@@ -7,7 +7,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 #[derive(Parser, Debug)]
-#[command(about = "Draw a training run's learning curve (success rate against steps) from its log.csv")]
+#[command(about = "Draw a training run's learning curve (success rate and return against steps) from its log.csv")]
 struct Args {
     /// The run's output directory (train-skill --out).
     dir: PathBuf,

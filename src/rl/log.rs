@@ -151,38 +151,60 @@ fn tf_record(data: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Draws `dir/log.csv` as `dir/learning_curve.png`: the success rate of the episodes each
-/// update finished, smoothed over 10 updates, and of the held-out evaluations, against steps.
+/// Draws `dir/log.csv` as `dir/learning_curve.png`: above, the success rate of the episodes
+/// each update finished, smoothed over 10 updates, and of the held-out evaluations; below, the
+/// finished episodes' mean return, its median over 10 updates (a rare episode whose return is
+/// thousands below zero would swamp a mean), which shows learning where success is still 0
+/// (the shaped reward's first terms); both against steps.
 pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> {
     let csv_path = dir.join("log.csv");
     let text = std::fs::read_to_string(&csv_path).map_err(|e| RlError::Training(format!("cannot read {}: {e}", csv_path.display())))?;
     let column = |name: &str| COLUMNS.iter().position(|c| *c == name).expect("a logged column");
-    let (steps, success, eval) = (column("env_steps"), column("success_rate"), column("eval_success_rate"));
-    let mut training = Vec::new();
-    let mut held_out = Vec::new();
+    let (steps, success, eval, returns) = (column("env_steps"), column("success_rate"), column("eval_success_rate"), column("mean_return"));
+    let (mut training, mut held_out, mut training_return) = (Vec::new(), Vec::new(), Vec::new());
     for line in text.lines().skip(1) {
         let values: Vec<&str> = line.split(',').collect();
-        let value = |i: usize| values.get(i).and_then(|v| v.parse::<f64>().ok());
+        let value = |i: usize| values.get(i).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
         let Some(x) = value(steps) else { continue };
-        if let Some(y) = value(success) {
-            training.push((x, y));
-        }
-        if let Some(y) = value(eval) {
-            held_out.push((x, y));
+        for (i, points) in [(success, &mut training), (eval, &mut held_out), (returns, &mut training_return)] {
+            if let Some(y) = value(i) {
+                points.push((x, y));
+            }
         }
     }
-    let smoothed: Vec<(f64, f64)> = (0..training.len())
-        .map(|i| {
-            let window = &training[i.saturating_sub(9)..=i];
-            (training[i].0, window.iter().map(|p| p.1).sum::<f64>() / window.len() as f64)
-        })
-        .collect();
+    let (training, training_return) = (over_last_10(&training, mean), over_last_10(&training_return, median));
+    let (low, high) = training_return.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
+    // Headroom above the line for the legend.
+    let span = if high > low { high - low } else { 1.0 };
+    let return_range = if low.is_finite() { (low - 0.05 * span, high + 0.3 * span) } else { (0.0, 1.0) };
     let path = dir.join("learning_curve.png");
-    let chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None, legend: crate::plot::Corner::UpperLeft };
-    let series = [
-        crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: smoothed },
+    let success_chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None, legend: crate::plot::Corner::UpperLeft };
+    let return_chart = crate::plot::Chart { title: "", x_label: "environment steps", y_label: "return per episode", y_range: return_range, x_names: None, legend: crate::plot::Corner::UpperLeft };
+    let success_series = [
+        crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: training },
         crate::plot::Series { name: "held-out starts".into(), points: held_out },
     ];
-    crate::plot::line_chart(&path, &chart, &series)?;
+    let return_series = [crate::plot::Series { name: "training episodes' mean return (median of 10 updates)".into(), points: training_return }];
+    crate::plot::stacked_line_charts(&path, &[(&success_chart, &success_series), (&return_chart, &return_series)])?;
     Ok(path)
+}
+
+/// Each point's y replaced by `statistic` of it and the (up to) 9 points before it.
+fn over_last_10(points: &[(f64, f64)], statistic: fn(&mut [f64]) -> f64) -> Vec<(f64, f64)> {
+    (0..points.len())
+        .map(|i| {
+            let mut window: Vec<f64> = points[i.saturating_sub(9)..=i].iter().map(|p| p.1).collect();
+            (points[i].0, statistic(&mut window))
+        })
+        .collect()
+}
+
+fn mean(values: &mut [f64]) -> f64 {
+    values.iter().sum::<f64>() / values.len() as f64
+}
+
+fn median(values: &mut [f64]) -> f64 {
+    values.sort_by(f64::total_cmp);
+    let middle = values.len() / 2;
+    if values.len() % 2 == 0 { 0.5 * (values[middle - 1] + values[middle]) } else { values[middle] }
 }
