@@ -28,7 +28,9 @@ pub struct Chart<'a> {
     pub title: &'a str,
     pub x_label: &'a str,
     pub y_label: &'a str,
-    pub y_range: (f64, f64),
+    /// A fixed range (a rate's 0–1), or `None` for the lines' own range with room on the
+    /// legend's side, so the legend does not cover them (a return's range is not known ahead).
+    pub y_range: Option<(f64, f64)>,
     /// Names for integer x positions (stages), instead of numbers.
     pub x_names: Option<&'a [String]>,
     /// Where the legend goes: the corner the lines leave empty.
@@ -72,11 +74,20 @@ pub fn stacked_line_charts(path: &Path, panels: &[(&Chart, &[Series])]) -> Resul
 /// One chart (its axes, lines, points and legend) on `area`; an empty title draws no caption.
 fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, chart: &Chart, series: &[Series]) -> Result<(), String> {
     let fail = |e: &dyn std::fmt::Display| e.to_string();
-    let (x_min, x_max) = series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.0))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| (lo.min(x), hi.max(x)));
-    let (x_min, x_max) = if x_min.is_finite() && x_max > x_min { (x_min, x_max) } else { (0.0, 1.0) };
+    let (x_min, x_max) = match extent(series, |p| p.0) {
+        Some((lo, hi)) if hi > lo => (lo, hi),
+        _ => (0.0, 1.0),
+    };
+    let (y_min, y_max) = chart.y_range.unwrap_or_else(|| match extent(series, |p| p.1) {
+        Some((lo, hi)) => {
+            let span = if hi > lo { hi - lo } else { 1.0 };
+            match chart.legend {
+                Corner::UpperLeft => (lo - 0.05 * span, hi + 0.3 * span),
+                Corner::LowerLeft => (lo - 0.3 * span, hi + 0.05 * span),
+            }
+        }
+        None => (0.0, 1.0),
+    });
     let pad = if chart.x_names.is_some() { 0.3 } else { 0.0 };
     let mut builder = ChartBuilder::on(area);
     if !chart.title.is_empty() {
@@ -86,7 +97,7 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, chart: &Chart, series: &
         .margin(15)
         .x_label_area_size(if chart.x_names.is_some() { 90 } else { 45 })
         .y_label_area_size(60)
-        .build_cartesian_2d((x_min - pad)..(x_max + pad), chart.y_range.0..chart.y_range.1)
+        .build_cartesian_2d((x_min - pad)..(x_max + pad), y_min..y_max)
         .map_err(|e| fail(&e))?;
     let names = chart.x_names;
     let format_x = |x: &f64| match names {
@@ -130,4 +141,13 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, chart: &Chart, series: &
         .draw()
         .map_err(|e| fail(&e))?;
     Ok(())
+}
+
+/// The lowest and the highest `coordinate` of all the series' points; `None` without points.
+fn extent(series: &[Series], coordinate: fn(&(f64, f64)) -> f64) -> Option<(f64, f64)> {
+    let (lo, hi) = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(coordinate))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    lo.is_finite().then_some((lo, hi))
 }

@@ -280,7 +280,7 @@ impl Report {
         crate::io::write_atomic(&with("md"), markdown.as_bytes())?;
         let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
         let title = format!("{} ({}, {} episodes)", self.task.name(), self.split.name(), self.episodes);
-        let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: (0.0, 100.0), x_names: Some(&names), legend: Corner::LowerLeft };
+        let chart = Chart { title: &title, x_label: "", y_label: "progressive completion (%)", y_range: Some((0.0, 100.0)), x_names: Some(&names), legend: Corner::LowerLeft };
         let series: Vec<Series> = self
             .methods
             .iter()

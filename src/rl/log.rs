@@ -173,13 +173,9 @@ pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> 
         }
     }
     let (training, training_return) = (over_last_10(&training, mean), over_last_10(&training_return, median));
-    let (low, high) = training_return.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| (lo.min(p.1), hi.max(p.1)));
-    // Headroom above the line for the legend.
-    let span = if high > low { high - low } else { 1.0 };
-    let return_range = if low.is_finite() { (low - 0.05 * span, high + 0.3 * span) } else { (0.0, 1.0) };
     let path = dir.join("learning_curve.png");
-    let success_chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: (0.0, 1.0), x_names: None, legend: crate::plot::Corner::UpperLeft };
-    let return_chart = crate::plot::Chart { title: "", x_label: "environment steps", y_label: "return per episode", y_range: return_range, x_names: None, legend: crate::plot::Corner::UpperLeft };
+    let success_chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: Some((0.0, 1.0)), x_names: None, legend: crate::plot::Corner::UpperLeft };
+    let return_chart = crate::plot::Chart { title: "", x_label: "environment steps", y_label: "return per episode", y_range: None, x_names: None, legend: crate::plot::Corner::UpperLeft };
     let success_series = [
         crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: training },
         crate::plot::Series { name: "held-out starts".into(), points: held_out },
