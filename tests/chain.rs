@@ -141,6 +141,12 @@ fn evaluation_with_the_same_seeds_gives_identical_json_on_any_number_of_threads_
         assert!((shares - 100.0).abs() < 0.5, "{endings}");
     }
     assert!(rows.iter().any(|cells| cells[2] == "Navigate") && rows.iter().any(|cells| cells[2] == "Open_dr"), "{endings}");
+    // Every plan step but the first, where it ran, is counted once, after a done step or after one not done.
+    let handoffs = first.handoffs_table();
+    let ran: usize = runs.iter().flat_map(|r| &r.episodes).map(|e| e.outcomes.iter().skip(1).filter(|o| o.ending != m3::chain::runner::Ending::TaskLimit).count()).sum();
+    let rows: Vec<Vec<&str>> = handoffs.lines().skip(2).map(|row| row.split('|').map(str::trim).collect()).collect();
+    assert_eq!(rows.iter().map(|cells| cells[3].parse::<usize>().unwrap() + cells[5].parse::<usize>().unwrap()).sum::<usize>(), ran, "{handoffs}");
+    assert!(rows.iter().all(|cells| cells[4] == "—" || cells[4].ends_with('%')), "{handoffs}");
 
     let apartment = m3::scene::Apartment::new(episodes[0].scene.macro_id, episodes[0].scene.micro_id).unwrap();
     let (a, b) = (apartment.random_robot_start(3), apartment.random_robot_start(4));

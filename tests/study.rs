@@ -1,7 +1,7 @@
 //! The study runner on a study small enough for a test: it trains the one learned skill that
 //! its methods chain on the task, evaluates both methods, writes the report, says where it
-//! stands, and run again it keeps everything it has; a study config it cannot use is a
-//! one-line error.
+//! stands, and run again it keeps everything it has (and draws its report's tables again from
+//! the report's JSON); a study config or a report it cannot use is a one-line error.
 
 use std::path::{Path, PathBuf};
 
@@ -82,9 +82,20 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
     assert!(after.starts_with("training: 1 of 1 runs finished\n") && after.contains("prepare_groceries cross_configuration: reported"), "{after}");
 
     let checkpoint = std::fs::read(&jobs[0].checkpoint).unwrap();
+    let tables = out.join("evaluation/prepare_groceries_cross_configuration.md");
+    let drawn = std::fs::read_to_string(&tables).unwrap();
+    assert!(drawn.contains("| method | skill | after a done step: runs |"), "the report has its handoffs table: {drawn}");
+    std::fs::remove_file(&tables).unwrap();
     let again = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();
     assert_eq!(again, StudyProgress { trained: 0, kept: 1, evaluated: 0, reused: 1 });
     assert_eq!(std::fs::read(&jobs[0].checkpoint).unwrap(), checkpoint, "a finished training is kept as it is");
+    assert_eq!(std::fs::read_to_string(&tables).unwrap(), drawn, "a kept report's tables are drawn again from its JSON");
+
+    let json = out.join("evaluation/prepare_groceries_cross_configuration.json");
+    std::fs::write(&json, b"{\"task\": \"prepare_groceries\"").unwrap();
+    let message = run_study(&config, &out, 2, &Solo, &mut Quiet).err().expect("a corrupt report stops the study").to_string();
+    assert!(message.starts_with("evaluation report ") && message.contains("cross_configuration.json") && !message.contains('\n'), "{message}");
+    assert_eq!(std::fs::read(&json).unwrap(), b"{\"task\": \"prepare_groceries\"", "the file is left as it was");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

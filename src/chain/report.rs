@@ -5,7 +5,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use super::journal::{Entry, Journal};
 use super::runner::{ChainError, Ending, EpisodeResult, Method, run_episode};
@@ -14,7 +14,7 @@ use crate::distributed::{DistributedError, Solo, Workers};
 use crate::episode::{Episode, Split, Task};
 use crate::plot::{Chart, Corner, Series, line_chart};
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StageRate {
     pub stage: String,
     pub completion: f64,
@@ -22,7 +22,7 @@ pub struct StageRate {
 }
 
 /// One run: one training seed's skills on every episode from one evaluation seed's starts.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Run {
     pub training_seed: Option<u64>,
     pub evaluation_seed: u64,
@@ -31,14 +31,14 @@ pub struct Run {
     pub episodes: Vec<EpisodeResult>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct MethodReport {
     pub method: String,
     pub stages: Vec<StageRate>,
     pub runs: Vec<Run>,
 }
 
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Report {
     pub task: Task,
     pub split: Split,
@@ -241,27 +241,22 @@ impl Report {
         table
     }
 
-    /// Where the chains stop: per method and kind of skill (a plan step's label up to its
-    /// parenthesis), how its runs ended, in % of them, and their mean length. "done" is the
-    /// runner's termination rule for the skill (Pick's: something held and the arm back at
-    /// rest; not a check of success); a skill that runs to its time limit hands the next one a
-    /// state it did not reach.
+    /// Where the chains stop: per method and kind of skill, how its runs ended, in % of them,
+    /// and their mean length. "done" is the runner's termination rule for the skill (Pick's:
+    /// something held and the arm back at rest; not a check of success); a skill that runs to
+    /// its time limit hands the next one a state it did not reach.
     pub fn endings_table(&self) -> String {
         const ENDINGS: [Ending; 4] = [Ending::Done, Ending::TimeLimit, Ending::TaskLimit, Ending::Diverged];
         let mut table = format!("| method | skill | runs | {} | mean steps |\n|---|---|---|{}---|\n", ENDINGS.map(|e| e.to_string()).join(" | "), "---|".repeat(ENDINGS.len()));
         for m in &self.methods {
             // Per kind of skill, in plan order: its runs' endings and steps.
-            let mut kinds: Vec<(&str, [usize; ENDINGS.len()], usize)> = Vec::new();
+            let mut kinds: Vec<(&str, ([usize; ENDINGS.len()], usize))> = Vec::new();
             for outcome in m.runs.iter().flat_map(|r| &r.episodes).flat_map(|e| &e.outcomes) {
-                let kind = outcome.step.split('(').next().unwrap_or(&outcome.step);
-                let i = kinds.iter().position(|k| k.0 == kind).unwrap_or_else(|| {
-                    kinds.push((kind, [0; ENDINGS.len()], 0));
-                    kinds.len() - 1
-                });
-                kinds[i].1[ENDINGS.iter().position(|e| *e == outcome.ending).expect("every ending is listed")] += 1;
-                kinds[i].2 += outcome.steps;
+                let (counts, steps) = entry(&mut kinds, skill_kind(&outcome.step));
+                counts[ENDINGS.iter().position(|e| *e == outcome.ending).expect("every ending is listed")] += 1;
+                *steps += outcome.steps;
             }
-            for (kind, counts, steps) in kinds {
+            for (kind, (counts, steps)) in kinds {
                 let runs: usize = counts.iter().sum();
                 let shares: Vec<String> = counts.iter().map(|&c| format!("{:.1}%", 100.0 * c as f64 / runs as f64)).collect();
                 table.push_str(&format!("| {} | {kind} | {runs} | {} | {:.0} |\n", m.method, shares.join(" | "), steps as f64 / runs as f64));
@@ -270,13 +265,61 @@ impl Report {
         table
     }
 
-    /// Writes `dir/TASK_SPLIT.{md,json,png}` atomically (the Markdown: the stage table, then
-    /// the endings table); returns `dir/TASK_SPLIT`.
+    /// How a chaining error carries over: per method and kind of skill, how often its runs end
+    /// done after the plan step before it ended done, and after that step did not (it ran out
+    /// of time, mostly). The paper's claim is that a mobile skill recovers from what the step
+    /// before left undone (a Navigate that stopped short) where a stationary one cannot. A
+    /// plan's first step has no step before it, and a step cut off by the task's limit did
+    /// not run: neither is counted.
+    pub fn handoffs_table(&self) -> String {
+        let mut table = String::from("| method | skill | after a done step: runs | done | after a step not done: runs | done |\n|---|---|---|---|---|---|\n");
+        let rate = |(runs, done): (usize, usize)| if runs == 0 { "—".to_string() } else { format!("{:.1}%", 100.0 * done as f64 / runs as f64) };
+        for m in &self.methods {
+            // Per kind of skill, in plan order: (runs, done) after a done step, then after one not done.
+            let mut kinds: Vec<(&str, [(usize, usize); 2])> = Vec::new();
+            for pair in m.runs.iter().flat_map(|r| &r.episodes).flat_map(|e| e.outcomes.windows(2)) {
+                let (before, outcome) = (&pair[0], &pair[1]);
+                if outcome.ending == Ending::TaskLimit {
+                    continue;
+                }
+                let counts = &mut entry(&mut kinds, skill_kind(&outcome.step))[usize::from(before.ending != Ending::Done)];
+                counts.0 += 1;
+                counts.1 += usize::from(outcome.ending == Ending::Done);
+            }
+            for (kind, [after_done, after_not_done]) in kinds {
+                table.push_str(&format!("| {} | {kind} | {} | {} | {} | {} |\n", m.method, after_done.0, rate(after_done), after_not_done.0, rate(after_not_done)));
+            }
+        }
+        table
+    }
+
+    /// Reads a report's JSON, as `write` wrote it.
+    pub fn read(path: &Path) -> Result<Report, ChainError> {
+        let unreadable = |message: String| ChainError::Report { path: path.to_path_buf(), message };
+        let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
+        serde_json::from_str(&text).map_err(|e| unreadable(format!("not an evaluation report ({e})")))
+    }
+
+    /// Writes `dir/TASK_SPLIT.{json,md,png}` atomically; returns `dir/TASK_SPLIT`.
     pub fn write(&self, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
+        let stem = self.draw(dir)?;
+        crate::io::write_atomic(&stem.with_extension("json"), serde_json::to_string_pretty(self).expect("plain data serializes").as_bytes())?;
+        Ok(stem)
+    }
+
+    /// Writes what is drawn from the report's data, atomically: `dir/TASK_SPLIT.md` (the stage
+    /// table, the endings table, the handoffs table) and `dir/TASK_SPLIT.png` (the stages'
+    /// progressive completion); returns `dir/TASK_SPLIT`. A report read back from its JSON is
+    /// drawn again this way, so its tables follow the current format.
+    pub fn draw(&self, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
         let stem = dir.join(format!("{}_{}", self.task.name(), self.split.name()));
         let with = |extension: &str| stem.with_extension(extension);
-        crate::io::write_atomic(&with("json"), serde_json::to_string_pretty(self).expect("plain data serializes").as_bytes())?;
-        let markdown = format!("{}\nHow each kind of skill's runs ended (\"done\": the runner's termination rule for it, e.g. Pick's: something held and the arm back at rest; \"time limit\": the skill's maximum steps; \"task limit\": the task's):\n\n{}", self.table(), self.endings_table());
+        let markdown = format!(
+            "{}\nHow each kind of skill's runs ended (\"done\": the runner's termination rule for it, e.g. Pick's: something held and the arm back at rest; \"time limit\": the skill's maximum steps; \"task limit\": the task's):\n\n{}\nHow often each kind of skill ended done after the plan step before it ended done, and after that step did not (a chaining error it starts from):\n\n{}",
+            self.table(),
+            self.endings_table(),
+            self.handoffs_table()
+        );
         crate::io::write_atomic(&with("md"), markdown.as_bytes())?;
         let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
         let title = format!("{} ({}, {} episodes)", self.task.name(), self.split.name(), self.episodes);
@@ -288,5 +331,50 @@ impl Report {
             .collect();
         line_chart(&with("png"), &chart, &series)?;
         Ok(stem)
+    }
+}
+
+/// A plan step's kind of skill: its label up to the parenthesis ("Pick(s0^1)" → "Pick").
+fn skill_kind(step: &str) -> &str {
+    step.split('(').next().unwrap_or(step)
+}
+
+/// The counts kept for `kind` in `kinds` (in the order the kinds first came), new ones zero.
+fn entry<'k, 'a, T: Default>(kinds: &'k mut Vec<(&'a str, T)>, kind: &'a str) -> &'k mut T {
+    let i = kinds.iter().position(|k| k.0 == kind).unwrap_or_else(|| {
+        kinds.push((kind, T::default()));
+        kinds.len() - 1
+    });
+    &mut kinds[i].1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::chain::runner::StepOutcome;
+
+    fn episode(steps: &[(&str, Ending)]) -> EpisodeResult {
+        let outcomes = steps.iter().map(|&(step, ending)| StepOutcome { step: step.to_string(), ending, steps: 10, divergence: None }).collect();
+        EpisodeResult { episode_id: 0, stages_completed: 0, stages: 2, steps: 10 * steps.len(), outcomes }
+    }
+
+    #[test]
+    fn a_handoff_is_counted_by_how_the_step_before_ended_and_a_step_cut_off_by_the_task_is_not() {
+        use Ending::{Done, TaskLimit, TimeLimit};
+        let episodes = vec![
+            episode(&[("Navigate(a)", Done), ("Pick(a)", TimeLimit), ("Navigate(b)", Done), ("Place(b)", Done)]),
+            episode(&[("Navigate(a)", TimeLimit), ("Pick(a)", Done), ("Navigate(b)", TimeLimit), ("Place(b)", TaskLimit)]),
+        ];
+        let run = Run { training_seed: Some(0), evaluation_seed: 0, completion: vec![0.0, 0.0], episodes };
+        let report = Report { task: Task::TidyHouse, split: Split::CrossLayout, episodes: 2, evaluation_seeds: vec![0], methods: vec![MethodReport { method: "m".into(), stages: Vec::new(), runs: vec![run] }] };
+        let rows: Vec<String> = report.handoffs_table().lines().skip(2).map(str::to_string).collect();
+        assert_eq!(
+            rows,
+            [
+                "| m | Pick | 1 | 0.0% | 1 | 100.0% |",     // after a done Navigate it ran out of time; after one that did not, it was done
+                "| m | Navigate | 1 | 0.0% | 1 | 100.0% |", // the second only: the first has no step before it
+                "| m | Place | 1 | 100.0% | 0 | — |",      // the second episode's Place was cut off by the task
+            ]
+        );
     }
 }

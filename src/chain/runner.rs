@@ -81,6 +81,8 @@ pub enum ChainError {
     Io(#[from] crate::io::IoError),
     #[error("evaluation journal {path}: {message}")]
     Journal { path: PathBuf, message: String },
+    #[error("evaluation report {path}: {message}")]
+    Report { path: PathBuf, message: String },
 }
 
 /// The skill config each kind of plan step runs.

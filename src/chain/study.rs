@@ -4,7 +4,8 @@
 //!
 //! A study resumes where it stopped: a skill whose training finished (its `summary.json` has
 //! a final evaluation at the training config's total steps) is kept, one with a checkpoint goes
-//! on from it, a task and split whose report exists is not evaluated again, and one whose
+//! on from it, a task and split whose report exists is not evaluated again (its tables are
+//! drawn again from its JSON, in the current format), and one whose
 //! evaluation was stopped goes on from its journal (`evaluation/journal/`). So a study longer
 //! than any one job survives interruptions: run the same command again.
 
@@ -14,7 +15,7 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::journal::Journal;
-use super::report::evaluate_together;
+use super::report::{Report, evaluate_together};
 use super::runner::{ChainError, Method, MethodConfig};
 use crate::distributed::Workers;
 use crate::episode::{DEFAULT_SEED, Split, Task, load_or_generate, read_episodes, split_path};
@@ -240,7 +241,12 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
     for &task in &config.tasks {
         let methods = config.methods.iter().map(|p| Method::for_task(p, task, None)).collect::<Result<Vec<_>, _>>()?;
         for &split in &config.splits {
-            if report_path(&reports, task, split).exists() {
+            let path = report_path(&reports, task, split);
+            if path.exists() {
+                // Drawn again from its data, so that its tables follow the current format.
+                if workers.is_leader() {
+                    Report::read(&path)?.draw(&reports)?;
+                }
                 progress.reused += 1;
                 continue;
             }
@@ -397,15 +403,11 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
     let mut success: Vec<Vec<Vec<f64>>> = Vec::new();
     for &task in &config.tasks {
         for (s, &split) in config.splits.iter().enumerate() {
-            let path = report_path(reports, task, split);
-            let unreadable = |message: String| ChainError::Config { path: path.clone(), message };
-            let text = std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
-            let report: serde_json::Value = serde_json::from_str(&text).map_err(|e| unreadable(format!("not a report ({e})")))?;
-            for method in report["methods"].as_array().into_iter().flatten() {
-                let name = method["method"].as_str().unwrap_or("?").to_string();
-                let full = method["stages"].as_array().and_then(|st| st.last()).and_then(|st| st["completion"].as_f64()).unwrap_or(f64::NAN);
-                let m = names.iter().position(|n| *n == name).unwrap_or_else(|| {
-                    names.push(name);
+            let report = Report::read(&report_path(reports, task, split))?;
+            for method in report.methods {
+                let full = method.stages.last().map_or(f64::NAN, |stage| stage.completion);
+                let m = names.iter().position(|n| *n == method.method).unwrap_or_else(|| {
+                    names.push(method.method);
                     success.push(vec![Vec::new(); config.splits.len()]);
                     names.len() - 1
                 });
