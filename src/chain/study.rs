@@ -377,6 +377,11 @@ fn link_from(dir: &Path, target: &Path) -> PathBuf {
 /// The paper's training budget of every skill run (`hab-m3-facts.md`: 100M steps per skill).
 const PAPER_STEPS: f64 = 100e6;
 
+/// Habitat 2.0's rate in one process on a GPU (`hab-m3-facts.md`: 1191 steps/s, each step 1/30 s
+/// of physics and a 128×128 render). It prices the study on one GPU: this build has no GPU path
+/// to measure, and the paper's skills were trained in Habitat.
+const HABITAT_GPU_STEPS_PER_SECOND: f64 = 1191.0;
+
 /// The paper's average success over its three tasks (cross-configuration, cross-layout), by
 /// method config name (`hab-m3-facts.md`).
 const PAPER: [(&str, &str, f64, f64); 11] = [
@@ -454,8 +459,10 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
         let days: f64 = measured.iter().map(|&(steps, seconds)| PAPER_STEPS / (steps / seconds) / 86_400.0).sum();
         let mean_rate = measured.iter().map(|&(steps, _)| steps).sum::<f64>() / measured.iter().map(|&(_, seconds)| seconds).sum::<f64>();
         let (millions, runs) = (PAPER_STEPS / 1e6, measured.len());
+        let gpu_hours = PAPER_STEPS / HABITAT_GPU_STEPS_PER_SECOND / 3600.0;
+        let gpu_days = runs as f64 * gpu_hours / 24.0;
         md.push_str(&format!(
-            "\n## At the paper's budget\n\nThe paper trains every skill run for {millions:.0}M steps. At each of the {runs} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {millions:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step).\n"
+            "\n## At the paper's budget\n\nThe paper trains every skill run for {millions:.0}M steps. At each of the {runs} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {millions:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step). On one GPU at Habitat 2.0's {HABITAT_GPU_STEPS_PER_SECOND:.0} steps/s in one process (the paper's simulator, with depth; not measured here, as this build has no GPU path) they would take at least {gpu_hours:.0} hours each, **{gpu_days:.1} GPU-days**, the learner's updates not counted.\n"
         ));
     }
     md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
