@@ -1,7 +1,8 @@
 //! The study runner on a study small enough for a test: it trains the one learned skill that
 //! its methods chain on the task, evaluates both methods, writes the report, says where it
 //! stands, and run again it keeps everything it has (and draws its report's tables again from
-//! the report's JSON); a study config or a report it cannot use is a one-line error.
+//! the report's JSON); the monolithic baseline is left out of SetTable, which it has no policy
+//! for; a study config or a report it cannot use is a one-line error.
 
 use std::path::{Path, PathBuf};
 
@@ -101,6 +102,38 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
 }
 
 #[test]
+fn the_monolithic_baseline_is_left_out_of_the_task_it_has_no_policy_for() {
+    let dir = scratch("mono");
+    let study = dir.join("study.toml");
+    let write = |tasks: &str, methods: &str| {
+        let text = format!("tasks = [{tasks}]\nmethods = [{methods}]\ntrain = \"configs/train/cpu.toml\"\nsplits = [\"cross_configuration\"]\nepisodes = 1\nevaluation_seeds = [0]\n");
+        std::fs::write(&study, text).unwrap();
+        StudyConfig::from_file(&study).unwrap()
+    };
+    let config = write("\"prepare_groceries\", \"set_table\"", "\"configs/methods/oracle.toml\", \"configs/methods/mono_oracle.toml\"");
+    let out = dir.join("out");
+    let before = status(&config, &out).unwrap();
+    assert!(before.contains("prepare_groceries cross_configuration: not started (2 episode runs)"), "{before}");
+    assert!(before.contains("set_table cross_configuration: not started (1 episode runs)"), "the baseline has no SetTable policy: {before}");
+    let progress = run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap();
+    assert_eq!(progress, StudyProgress { trained: 0, kept: 0, evaluated: 2, reused: 0 });
+    let set_table = std::fs::read_to_string(out.join("evaluation/set_table_cross_configuration.json")).unwrap();
+    assert!(set_table.contains("\"method\": \"oracle\"") && !set_table.contains("mono_oracle"), "{set_table}");
+    let summary = std::fs::read_to_string(out.join("study.md")).unwrap();
+    let row = |name: &str| summary.lines().find(|l| l.starts_with(&format!("| {name} |"))).unwrap_or_else(|| panic!("{name}: {summary}")).to_string();
+    assert!(row("mono_oracle").contains("(1 of 2 tasks)"), "averaged over the task it ran, and says so: {summary}");
+    assert!(!row("oracle").contains("tasks)"), "{summary}");
+
+    // A task that no method of the study runs is neither evaluated nor reported.
+    let config = write("\"set_table\"", "\"configs/methods/mono_oracle.toml\"");
+    let out = dir.join("none");
+    assert!(status(&config, &out).unwrap().contains("set_table cross_configuration: no method of the study runs it"));
+    assert_eq!(run_study(&config, &out, 2, &Solo, &mut Quiet).unwrap(), StudyProgress::default());
+    assert!(!std::fs::read_to_string(out.join("study.md")).unwrap().contains("set_table_cross_configuration"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn a_corrupt_checkpoint_is_reported_by_status_and_stops_the_study_with_one_line() {
     let dir = scratch("corrupt");
     let config = StudyConfig::from_file(&tiny_study(&dir)).unwrap();
@@ -145,7 +178,13 @@ fn the_committed_studies_name_skills_that_load() {
     assert_eq!(jobs.len(), 21, "{skills:?}");
     assert!(skills.contains(&Path::new("configs/skills/mono_tidy_house.toml").to_path_buf()), "{skills:?}");
     let ablations = StudyConfig::from_file(Path::new("configs/studies/cpu_tidy_house_ablations.toml")).unwrap();
-    for job in jobs.iter().chain(&training_jobs(&ablations).unwrap()) {
+    // The three tasks: one Navigate and nine mobile manipulation skills (M3), one more Navigate
+    // and nine stationary skills (M+P, S+P), the baseline's TidyHouse and PrepareGroceries
+    // policies: 22 skill configs × 3 seeds, TidyHouse's 21 among them.
+    let paper = training_jobs(&StudyConfig::from_file(Path::new("configs/studies/cpu_paper.toml")).unwrap()).unwrap();
+    assert_eq!(paper.len(), 66, "{paper:?}");
+    assert!(jobs.iter().all(|job| paper.contains(job)), "the whole paper's study keeps TidyHouse's checkpoints");
+    for job in jobs.iter().chain(&training_jobs(&ablations).unwrap()).chain(&paper) {
         m3::task::EnvConfig::from_file(&job.skill).unwrap_or_else(|e| panic!("{}: {e}", job.skill.display()));
         assert!(job.checkpoint.starts_with("checkpoints/cpu"), "{}", job.checkpoint.display());
     }

@@ -174,6 +174,12 @@ impl MethodConfig {
         }
     }
 
+    /// Whether the method runs `task`: a modular method runs every task, the monolithic
+    /// baseline those it has a policy for (none for SetTable, whose plan opens containers).
+    pub fn runs(&self, task: Task) -> bool {
+        self.monolithic.as_ref().is_none_or(|m| m.of(task).is_some())
+    }
+
     /// Every kind of plan step (or task, for the monolithic baseline) with its skill config,
     /// its checkpoint (if learned) and the subtask its skill config must have.
     fn named(&self) -> Vec<(SkillKey, &PathBuf, &Option<PathBuf>, &'static str)> {

@@ -239,7 +239,11 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
     let reports = out.join("evaluation");
     let journal = reports.join("journal");
     for &task in &config.tasks {
-        let methods = config.methods.iter().map(|p| Method::for_task(p, task, None)).collect::<Result<Vec<_>, _>>()?;
+        let running = methods_running(config, task)?;
+        if running.is_empty() {
+            continue;
+        }
+        let methods = running.iter().map(|(p, _)| Method::for_task(p, task, None)).collect::<Result<Vec<_>, _>>()?;
         for &split in &config.splits {
             let path = report_path(&reports, task, split);
             if path.exists() {
@@ -305,13 +309,13 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
     let mut text = format!("training: {finished} of {} runs finished\n{lines}", jobs.len());
     let reports = out.join("evaluation");
     text.push_str("evaluation:\n");
-    let mut runs_per_episode = 0;
-    for path in &config.methods {
-        runs_per_episode += MethodConfig::from_file(path)?.training_seeds.len().max(1) * config.evaluation_seeds.len();
-    }
     for &task in &config.tasks {
+        let running = methods_running(config, task)?;
+        let runs_per_episode: usize = running.iter().map(|(_, method)| method.training_seeds.len().max(1) * config.evaluation_seeds.len()).sum();
         for &split in &config.splits {
-            let state = if report_path(&reports, task, split).exists() {
+            let state = if running.is_empty() {
+                "no method of the study runs it".to_string()
+            } else if report_path(&reports, task, split).exists() {
                 "reported".to_string()
             } else {
                 let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?.len().min(config.episodes);
@@ -341,6 +345,19 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
 
 /// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
 /// for it) when it is missing; the task generated, if it was.
+/// The method configs of `config` that run `task` (the monolithic baseline has no policy for
+/// SetTable), with their paths.
+fn methods_running(config: &StudyConfig, task: Task) -> Result<Vec<(&Path, MethodConfig)>, ChainError> {
+    let mut running = Vec::new();
+    for path in &config.methods {
+        let method = MethodConfig::from_file(path)?;
+        if method.runs(task) {
+            running.push((path.as_path(), method));
+        }
+    }
+    Ok(running)
+}
+
 fn ensure_train_split(skill: &EnvConfig, workers: &dyn Workers, watch: &mut dyn StudyWatcher) -> Result<Option<Task>, ChainError> {
     let path = skill.episodes.with_file_name("train.jsonl.gz");
     if path.exists() {
@@ -406,7 +423,13 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
     // Per method name, per split: the tasks' full-task successes.
     let mut names: Vec<String> = Vec::new();
     let mut success: Vec<Vec<Vec<f64>>> = Vec::new();
+    // The tasks that some method runs, so that they have reports.
+    let mut reported: Vec<&str> = Vec::new();
     for &task in &config.tasks {
+        if methods_running(config, task)?.is_empty() {
+            continue;
+        }
+        reported.push(task.name());
         for (s, &split) in config.splits.iter().enumerate() {
             let report = Report::read(&report_path(reports, task, split))?;
             for method in report.methods {
@@ -423,7 +446,7 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
     let splits: Vec<&str> = config.splits.iter().map(|s| s.name()).collect();
     let tasks: Vec<&str> = config.tasks.iter().map(|t| t.name()).collect();
     let mut md = format!(
-        "# Study\n\nTasks: {}; {} episodes per split; evaluation seeds {:?}; skills trained with `{}`.\n\n## Average success\n\nFull-task success (the last stage's progressive completion), averaged over the tasks, in %; the paper's average over its three tasks beside it.\n\n| method | {} | paper (cross_configuration / cross_layout) |\n|---|{}---|\n",
+        "# Study\n\nTasks: {}; {} episodes per split; evaluation seeds {:?}; skills trained with `{}`.\n\n## Average success\n\nFull-task success (the last stage's progressive completion), averaged over the tasks (a method that runs only some of them, as the monolithic baseline does not run SetTable, over those it runs), in %; the paper's average over its three tasks beside it.\n\n| method | {} | paper (cross_configuration / cross_layout) |\n|---|{}---|\n",
         tasks.join(", "),
         config.episodes,
         config.evaluation_seeds,
@@ -432,12 +455,19 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
         "---|".repeat(splits.len()),
     );
     for (m, name) in names.iter().enumerate() {
-        let ours: Vec<String> = success[m].iter().map(|v| format!("{:.1}", 100.0 * v.iter().sum::<f64>() / v.len().max(1) as f64)).collect();
+        // A method that runs only some of the tasks is averaged over those, and says so.
+        let ours: Vec<String> = success[m]
+            .iter()
+            .map(|v| {
+                let mean = format!("{:.1}", 100.0 * v.iter().sum::<f64>() / v.len().max(1) as f64);
+                if v.len() < tasks.len() { format!("{mean} ({} of {} tasks)", v.len(), tasks.len()) } else { mean }
+            })
+            .collect();
         let paper = PAPER.iter().find(|p| p.0 == name).map_or("—".to_string(), |p| format!("{} {:.1} / {:.1}", p.1, p.2, p.3));
         md.push_str(&format!("| {name} | {} | {paper} |\n", ours.join(" | ")));
     }
     md.push_str("\n## Per task\n\n");
-    for task in &tasks {
+    for task in &reported {
         for split in &splits {
             md.push_str(&format!("- {task}, {split}: [table](evaluation/{task}_{split}.md), [JSON](evaluation/{task}_{split}.json), plot:\n\n  ![{task} {split}](evaluation/{task}_{split}.png)\n\n"));
         }
