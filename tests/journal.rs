@@ -2,7 +2,8 @@
 //! its journal and writes the same report as one that ran straight through; a torn last line
 //! (a process killed mid-write) is dropped and its episode runs again; a method whose configs
 //! changed gets no other method's results; a corrupt line is a one-line error naming the file;
-//! the runs go episode by episode, every method's alike, and a stopped study says how far they got.
+//! the runs go episode by episode, every method's alike, and a stopped study says how far they got
+//! and how long the rest will take.
 
 use std::path::{Path, PathBuf};
 
@@ -110,6 +111,10 @@ fn a_stopped_evaluation_holds_the_same_episodes_of_every_method_and_its_study_sa
     let (_, entries) = Journal::open(&journal, Task::SetTable, Split::CrossConfiguration, 0).unwrap();
     let full = |e: &m3::chain::journal::Entry| if e.result.stages_completed == e.result.stages { "100.0" } else { "0.0" };
     let expected = format!("set_table cross_configuration: 2 of 4 episode runs journaled (oracle 1 runs, {}% full-task; renamed 1 runs, {}% full-task)", full(&entries[0]), full(&entries[1]));
-    assert!(said.contains(&expected), "{said}");
+    assert!(said.contains(&expected) && !said.contains(" left"), "without timings.json it gives no time left: {said}");
+    // The evaluation's time so far, 120 s for 2 runs, prices the 2 runs it has left.
+    std::fs::write(dir.join("out/timings.json"), r#"{"stages": [["evaluate set_table cross_configuration", 120.0]]}"#).unwrap();
+    let said = m3::chain::study::status(&config, &dir.join("out")).unwrap();
+    assert!(said.contains(&format!("{expected}, about 2 min left at the pace so far")), "{said}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -126,6 +126,11 @@ impl Timings {
         std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
     }
 
+    /// The seconds spent on the stage `what` so far, where it has begun.
+    fn spent(&self, what: &str) -> Option<f64> {
+        self.stages.iter().find(|(w, _)| w == what).map(|&(_, seconds)| seconds)
+    }
+
     fn add(&mut self, what: String, seconds: f64) {
         match self.stages.iter_mut().find(|(w, _)| *w == what) {
             Some((_, s)) => *s += seconds,
@@ -281,8 +286,9 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
 /// Where the study of `config` (its outputs in `out`) stands, without running anything: each
 /// training (finished, with its held-out success and time; stopped at an update; not started)
 /// and each task and split's evaluation (reported; the episode runs journaled of those it
-/// takes; not started).
+/// takes, and the time left at the pace of the runs so far; not started).
 pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
+    let timings = Timings::load(&out.join("timings.json"));
     let train = TrainConfig::from_file(&config.train)?;
     let jobs = training_jobs(config)?;
     let mut finished = 0;
@@ -334,7 +340,14 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
                         }
                     }
                     let so_far = methods.iter().map(|(name, runs, done)| format!("{name} {runs} runs, {:.1}% full-task", 100.0 * *done as f64 / *runs as f64)).collect::<Vec<_>>();
-                    format!("{} of {total} episode runs journaled ({})", journaled.len(), so_far.join("; "))
+                    // The pace of the runs this study journaled: runs copied in from elsewhere
+                    // (an early evaluation) make it look faster than it is.
+                    let spent = timings.spent(&format!("evaluate {} {}", task.name(), split.name())).filter(|&seconds| seconds > 0.0);
+                    let left = spent.map_or(String::new(), |seconds| {
+                        let seconds_left = seconds / journaled.len() as f64 * total.saturating_sub(journaled.len()) as f64;
+                        format!(", about {} left at the pace so far", duration(seconds_left))
+                    });
+                    format!("{} of {total} episode runs journaled ({}){left}", journaled.len(), so_far.join("; "))
                 }
             };
             text.push_str(&format!("  {} {}: {state}\n", task.name(), split.name()));
@@ -345,6 +358,11 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
 
 /// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
 /// for it) when it is missing; the task generated, if it was.
+/// A span of time as a person reads it: minutes up to 90, hours beyond.
+fn duration(seconds: f64) -> String {
+    if seconds < 5400.0 { format!("{:.0} min", seconds / 60.0) } else { format!("{:.1} h", seconds / 3600.0) }
+}
+
 /// The method configs of `config` that run `task` (the monolithic baseline has no policy for
 /// SetTable), with their paths.
 fn methods_running(config: &StudyConfig, task: Task) -> Result<Vec<(&Path, MethodConfig)>, ChainError> {
