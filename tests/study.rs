@@ -73,6 +73,8 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
     assert!(row.contains(" min |"), "with its training time: {row}");
     let curve = row.split("[plot](").nth(1).and_then(|rest| rest.split(')').next()).unwrap_or_else(|| panic!("with a link to its learning curve: {row}"));
     assert!(out.join(curve).is_file(), "the link {curve} leads from the report to the curve");
+    assert!(study.contains("## Training curves") && study.contains("![configs/skills/pick_mobile.toml](training/pick_mobile.png)"), "{study}");
+    assert!(out.join("training/pick_mobile.png").is_file(), "the skill's seeds drawn together");
     let budget = study.split("## At the paper's budget").nth(1).unwrap_or_else(|| panic!("the report scales the training to the paper's budget: {study}"));
     assert!(budget.contains("100M steps") && budget.contains("of the 1 trained runs") && budget.contains(" days**"), "{budget}");
     assert!(budget.contains("at least 23 hours each, **1.0 GPU-days**"), "and on one GPU at Habitat's rate: {budget}");

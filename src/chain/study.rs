@@ -277,7 +277,9 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
         }
     }
     if workers.is_leader() {
-        let summary = summarize(config, out, &reports, &training_jobs(config)?, &timings)?;
+        let jobs = training_jobs(config)?;
+        let curves = draw_training_curves(out, &jobs)?;
+        let summary = summarize(config, out, &reports, &jobs, &curves, &timings)?;
         crate::io::write_atomic(&out.join("study.md"), summary.as_bytes())?;
     }
     Ok(progress)
@@ -433,11 +435,34 @@ const PAPER: [(&str, &str, f64, f64); 11] = [
     ("m_l3_r", "M(L3)+R", 67.5, 46.4),
 ];
 
+/// Draws each skill's training runs together in `OUT/training/SKILL.png`, a line per seed
+/// (`rl::log::plot_runs_together`), for the skills with a training log; returns (skill config,
+/// plot's path within `out`) for each skill drawn.
+fn draw_training_curves(out: &Path, jobs: &[TrainingJob]) -> Result<Vec<(PathBuf, PathBuf)>, ChainError> {
+    let mut drawn = Vec::new();
+    let mut skills: Vec<&Path> = jobs.iter().map(|job| job.skill.as_path()).collect();
+    skills.dedup();
+    for skill in skills {
+        let dirs: Vec<(String, PathBuf)> =
+            jobs.iter().filter(|job| job.skill == skill).map(|job| (format!("seed {}", job.seed), job.out())).filter(|(_, dir)| dir.join("log.csv").is_file()).collect();
+        if dirs.is_empty() {
+            continue;
+        }
+        let stem = skill.file_stem().map_or_else(|| "skill".into(), |s| s.to_string_lossy().into_owned());
+        let plot = Path::new("training").join(format!("{stem}.png"));
+        std::fs::create_dir_all(out.join("training")).map_err(|e| crate::io::IoError::Write { path: out.join(&plot), source: e })?;
+        let runs: Vec<(String, &Path)> = dirs.iter().map(|(name, dir)| (name.clone(), dir.as_path())).collect();
+        crate::rl::log::plot_runs_together(&runs, &out.join(&plot), &format!("{} (training episodes)", skill.display()))?;
+        drawn.push((skill.to_path_buf(), plot));
+    }
+    Ok(drawn)
+}
+
 /// The study's report: each method's full-task success (the last stage's progressive
 /// completion) averaged over the tasks, per split, beside the paper's; the per-task tables and
 /// plots; the training runs with their learning curves; those runs scaled to the paper's
 /// budget at their own rates; how long each stage took.
-fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJob], timings: &Timings) -> Result<String, ChainError> {
+fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJob], curves: &[(PathBuf, PathBuf)], timings: &Timings) -> Result<String, ChainError> {
     // Per method name, per split: the tasks' full-task successes.
     let mut names: Vec<String> = Vec::new();
     let mut success: Vec<Vec<Vec<f64>>> = Vec::new();
@@ -502,6 +527,12 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
         let curve = job.out().join("learning_curve.png");
         let curve = if curve.exists() { format!("[plot]({})", link_from(out, &curve).display()) } else { "—".to_string() };
         md.push_str(&format!("| {} | {} | `{}` | {held_out} | {time} | {curve} |\n", job.skill.display(), job.seed, job.checkpoint.display()));
+    }
+    if !curves.is_empty() {
+        md.push_str("\n## Training curves\n\nEach skill's runs together, a line per seed: the training episodes' success rate (mean of 10 updates) and mean return (median of 10 updates).\n\n");
+        for (skill, plot) in curves {
+            md.push_str(&format!("- `{}`:\n\n  ![{}]({})\n\n", skill.display(), skill.display(), plot.display()));
+        }
     }
     if !measured.is_empty() {
         let days: f64 = measured.iter().map(|&(steps, seconds)| PAPER_STEPS / (steps / seconds) / 86_400.0).sum();

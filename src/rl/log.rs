@@ -151,12 +151,19 @@ fn tf_record(data: &[u8]) -> Vec<u8> {
     out
 }
 
-/// Draws `dir/log.csv` as `dir/learning_curve.png`: above, the success rate of the episodes
-/// each update finished, smoothed over 10 updates, and of the held-out evaluations; below, the
+/// A training log's curves against environment steps: the success rate of the episodes each
+/// update finished, smoothed over 10 updates; the held-out evaluations' success rate; the
 /// finished episodes' mean return, its median over 10 updates (a rare episode whose return is
 /// thousands below zero would swamp a mean), which shows learning where success is still 0
-/// (the shaped reward's first terms); both against steps.
-pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> {
+/// (the shaped reward's first terms).
+struct Curves {
+    training_success: Vec<(f64, f64)>,
+    held_out_success: Vec<(f64, f64)>,
+    training_return: Vec<(f64, f64)>,
+}
+
+/// Reads `dir/log.csv` into its curves.
+fn read_curves(dir: &Path) -> Result<Curves, RlError> {
     let csv_path = dir.join("log.csv");
     let text = std::fs::read_to_string(&csv_path).map_err(|e| RlError::Training(format!("cannot read {}: {e}", csv_path.display())))?;
     let column = |name: &str| COLUMNS.iter().position(|c| *c == name).expect("a logged column");
@@ -172,17 +179,46 @@ pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> 
             }
         }
     }
-    let (training, training_return) = (over_last_10(&training, mean), over_last_10(&training_return, median));
+    Ok(Curves { training_success: over_last_10(&training, mean), held_out_success: held_out, training_return: over_last_10(&training_return, median) })
+}
+
+/// The two panels every training plot has: success rate above (0 to 1), return per episode below.
+fn success_and_return_charts(title: &str) -> [crate::plot::Chart<'_>; 2] {
+    let chart = |title, y_label, y_range| crate::plot::Chart { title, x_label: "environment steps", y_label, y_range, x_names: None, legend: crate::plot::Corner::UpperLeft };
+    [chart(title, "success rate", Some((0.0, 1.0))), chart("", "return per episode", None)]
+}
+
+/// Draws `dir/log.csv` as `dir/learning_curve.png`: above, the training episodes' success rate
+/// (mean of 10 updates) and the held-out evaluations'; below, the training episodes' mean
+/// return (median of 10 updates); both against steps.
+pub fn plot_learning_curve(dir: &Path, title: &str) -> Result<PathBuf, RlError> {
+    let curves = read_curves(dir)?;
     let path = dir.join("learning_curve.png");
-    let success_chart = crate::plot::Chart { title, x_label: "environment steps", y_label: "success rate", y_range: Some((0.0, 1.0)), x_names: None, legend: crate::plot::Corner::UpperLeft };
-    let return_chart = crate::plot::Chart { title: "", x_label: "environment steps", y_label: "return per episode", y_range: None, x_names: None, legend: crate::plot::Corner::UpperLeft };
+    let [success_chart, return_chart] = success_and_return_charts(title);
     let success_series = [
-        crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: training },
-        crate::plot::Series { name: "held-out starts".into(), points: held_out },
+        crate::plot::Series { name: "training episodes (mean of 10 updates)".into(), points: curves.training_success },
+        crate::plot::Series { name: "held-out starts".into(), points: curves.held_out_success },
     ];
-    let return_series = [crate::plot::Series { name: "training episodes' mean return (median of 10 updates)".into(), points: training_return }];
+    let return_series = [crate::plot::Series { name: "training episodes' mean return (median of 10 updates)".into(), points: curves.training_return }];
     crate::plot::stacked_line_charts(&path, &[(&success_chart, &success_series), (&return_chart, &return_series)])?;
     Ok(path)
+}
+
+/// Draws several training runs of one skill (`(name, dir)` each, e.g. its seeds) together in
+/// `path`, one line per run: above, the training episodes' success rate (mean of 10 updates);
+/// below, their mean return (median of 10 updates). How far the seeds of a skill spread is
+/// what one run's curve cannot show.
+pub fn plot_runs_together(runs: &[(String, &Path)], path: &Path, title: &str) -> Result<(), RlError> {
+    let mut success_series = Vec::new();
+    let mut return_series = Vec::new();
+    for (name, dir) in runs {
+        let curves = read_curves(dir)?;
+        success_series.push(crate::plot::Series { name: name.clone(), points: curves.training_success });
+        return_series.push(crate::plot::Series { name: name.clone(), points: curves.training_return });
+    }
+    let [success_chart, return_chart] = success_and_return_charts(title);
+    crate::plot::stacked_line_charts(path, &[(&success_chart, &success_series), (&return_chart, &return_series)])?;
+    Ok(())
 }
 
 /// Each point's y replaced by `statistic` of it and the (up to) 9 points before it.
