@@ -358,8 +358,6 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
     Ok(text)
 }
 
-/// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
-/// for it) when it is missing; the task generated, if it was.
 /// A span of time as a person reads it: minutes up to 90, hours beyond.
 fn duration(seconds: f64) -> String {
     if seconds < 5400.0 { format!("{:.0} min", seconds / 60.0) } else { format!("{:.1} h", seconds / 3600.0) }
@@ -378,6 +376,8 @@ fn methods_running(config: &StudyConfig, task: Task) -> Result<Vec<(&Path, Metho
     Ok(running)
 }
 
+/// The train split beside `skill`'s episodes, generated (by the leader, the others waiting
+/// for it) when it is missing; the task generated, if it was.
 fn ensure_train_split(skill: &EnvConfig, workers: &dyn Workers, watch: &mut dyn StudyWatcher) -> Result<Option<Task>, ChainError> {
     let path = skill.episodes.with_file_name("train.jsonl.gz");
     if path.exists() {
@@ -440,8 +440,12 @@ const PAPER: [(&str, &str, f64, f64); 11] = [
 /// plot's path within `out`) for each skill drawn.
 fn draw_training_curves(out: &Path, jobs: &[TrainingJob]) -> Result<Vec<(PathBuf, PathBuf)>, ChainError> {
     let mut drawn = Vec::new();
-    let mut skills: Vec<&Path> = jobs.iter().map(|job| job.skill.as_path()).collect();
-    skills.dedup();
+    let mut skills: Vec<&Path> = Vec::new();
+    for job in jobs {
+        if !skills.contains(&job.skill.as_path()) {
+            skills.push(&job.skill);
+        }
+    }
     for skill in skills {
         let dirs: Vec<(String, PathBuf)> =
             jobs.iter().filter(|job| job.skill == skill).map(|job| (format!("seed {}", job.seed), job.out())).filter(|(_, dir)| dir.join("log.csv").is_file()).collect();
@@ -460,8 +464,9 @@ fn draw_training_curves(out: &Path, jobs: &[TrainingJob]) -> Result<Vec<(PathBuf
 
 /// The study's report: each method's full-task success (the last stage's progressive
 /// completion) averaged over the tasks, per split, beside the paper's; the per-task tables and
-/// plots; the training runs with their learning curves; those runs scaled to the paper's
-/// budget at their own rates; how long each stage took.
+/// plots; the training runs with their learning curves, and each skill's seeds drawn together
+/// (`curves`, from `draw_training_curves`); those runs scaled to the paper's budget at their
+/// own rates and on one GPU; how long each stage took.
 fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJob], curves: &[(PathBuf, PathBuf)], timings: &Timings) -> Result<String, ChainError> {
     // Per method name, per split: the tasks' full-task successes.
     let mut names: Vec<String> = Vec::new();
