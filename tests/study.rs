@@ -79,6 +79,7 @@ fn a_study_trains_evaluates_reports_and_keeps_what_it_has_when_run_again() {
     assert!(budget.contains("100M steps") && budget.contains("of the 1 trained runs") && budget.contains(" days**"), "{budget}");
     assert!(budget.contains("at least 23 hours each, **1.0 GPU-days**"), "and on one GPU at Habitat's rate: {budget}");
     assert!(!out.join("evaluation/journal/prepare_groceries_cross_configuration.rank0.jsonl").exists(), "the journal goes once the report is written");
+    assert!(study.contains("The 1 trained runs took ") && study.contains(" hours of training here"), "the report adds up the stages' time: {study}");
     let timings = std::fs::read_to_string(out.join("timings.json")).unwrap();
     assert!(timings.contains("train ") && timings.contains("evaluate prepare_groceries cross_configuration"), "{timings}");
 

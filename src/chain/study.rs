@@ -549,7 +549,13 @@ fn summarize(config: &StudyConfig, out: &Path, reports: &Path, jobs: &[TrainingJ
             "\n## At the paper's budget\n\nThe paper trains every skill run for {millions:.0}M steps. At each of the {runs} trained runs' own rate here (its steps over its training time, whatever else shared the machine; {mean_rate:.0} steps/s over them all), the same runs at {millions:.0}M steps each would take **{days:.1} days** on this machine, one after the other, with this study's observations and network (the paper's depth cameras and CNN cost more per step). On one GPU at Habitat 2.0's {HABITAT_GPU_STEPS_PER_SECOND:.0} steps/s in one process (the paper's simulator, with depth; not measured here, as this build has no GPU path) they would take at least {gpu_hours:.0} hours each, **{gpu_days:.1} GPU-days**, the learner's updates not counted.\n"
         ));
     }
-    md.push_str("\n## Time\n\nWall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
+    md.push_str("\n## Time\n\n");
+    // The totals: the trainings by their own clocks (runs made outside the study included), the
+    // evaluations by the study's.
+    let training_hours = measured.iter().map(|&(_, seconds)| seconds).sum::<f64>() / 3600.0;
+    let evaluation_hours = timings.stages.iter().filter(|(what, _)| what.starts_with("evaluate ")).map(|&(_, seconds)| seconds).sum::<f64>() / 3600.0;
+    md.push_str(&format!("The {} trained runs took {training_hours:.1} hours of training here, one after the other; the evaluations {evaluation_hours:.1} hours.\n\n", measured.len()));
+    md.push_str("Wall time of each stage under this study's runs (`timings.json`); a training's whole time, runs outside the study included, is in the table above.\n\n| stage | seconds |\n|---|---|\n");
     for (what, seconds) in &timings.stages {
         md.push_str(&format!("| {what} | {seconds:.0} |\n"));
     }
