@@ -293,6 +293,43 @@ impl Report {
         table
     }
 
+    /// Whether two methods' full-task success differs beyond chance on these episodes: per pair
+    /// of methods, the difference of their full-task success, each averaged per episode over
+    /// its runs, then over the episodes, with its standard error over the episodes. The pairing
+    /// (the same episodes and starts) removes the episodes' spread; the methods' training seeds
+    /// are taken as they are, whose spread the stage table's standard error (over the runs)
+    /// includes.
+    pub fn differences_table(&self) -> String {
+        let mut table = String::from("| methods | full-task success, difference (points) | standard error | episodes |\n|---|---|---|---|\n");
+        // Per method: episode → its runs' full-task success rate.
+        let per_episode: Vec<HashMap<usize, f64>> = self
+            .methods
+            .iter()
+            .map(|m| {
+                let mut tally: HashMap<usize, (usize, usize)> = HashMap::new();
+                for e in m.runs.iter().flat_map(|r| &r.episodes) {
+                    let (runs, full) = tally.entry(e.episode_id).or_default();
+                    *runs += 1;
+                    *full += usize::from(e.stages_completed == e.stages);
+                }
+                tally.into_iter().map(|(episode, (runs, full))| (episode, full as f64 / runs as f64)).collect()
+            })
+            .collect();
+        for (i, a) in self.methods.iter().enumerate() {
+            for (j, b) in self.methods.iter().enumerate().skip(i + 1) {
+                let differences: Vec<f64> = per_episode[i].iter().filter_map(|(episode, x)| per_episode[j].get(episode).map(|y| x - y)).collect();
+                let n = differences.len() as f64;
+                if differences.len() < 2 {
+                    continue;
+                }
+                let mean = differences.iter().sum::<f64>() / n;
+                let variance = differences.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                table.push_str(&format!("| {} − {} | {:+.1} | {:.1} | {} |\n", a.method, b.method, 100.0 * mean, 100.0 * (variance / n).sqrt(), differences.len()));
+            }
+        }
+        table
+    }
+
     /// Reads a report's JSON, as `write` wrote it.
     pub fn read(path: &Path) -> Result<Report, ChainError> {
         let unreadable = |message: String| ChainError::Report { path: path.to_path_buf(), message };
@@ -308,17 +345,18 @@ impl Report {
     }
 
     /// Writes what is drawn from the report's data, atomically: `dir/TASK_SPLIT.md` (the stage
-    /// table, the endings table, the handoffs table) and `dir/TASK_SPLIT.png` (the stages'
+    /// table, the endings table, the handoffs table, the differences table) and `dir/TASK_SPLIT.png` (the stages'
     /// progressive completion); returns `dir/TASK_SPLIT`. A report read back from its JSON is
     /// drawn again this way, so its tables follow the current format.
     pub fn draw(&self, dir: &Path) -> Result<PathBuf, crate::io::IoError> {
         let stem = dir.join(format!("{}_{}", self.task.name(), self.split.name()));
         let with = |extension: &str| stem.with_extension(extension);
         let markdown = format!(
-            "{}\nHow each kind of skill's runs ended (\"done\": the runner's termination rule for it, e.g. Pick's: something held and the arm back at rest; \"time limit\": the skill's maximum steps; \"task limit\": the task's):\n\n{}\nHow often each kind of skill ended done after the plan step before it ended done, and after that step did not (a chaining error it starts from):\n\n{}",
+            "{}\nHow each kind of skill's runs ended (\"done\": the runner's termination rule for it, e.g. Pick's: something held and the arm back at rest; \"time limit\": the skill's maximum steps; \"task limit\": the task's):\n\n{}\nHow often each kind of skill ended done after the plan step before it ended done, and after that step did not (a chaining error it starts from):\n\n{}\nHow the methods' full-task success differs, paired by episode (each method's runs of an episode averaged; the standard error over the episodes, for these training seeds):\n\n{}",
             self.table(),
             self.endings_table(),
-            self.handoffs_table()
+            self.handoffs_table(),
+            self.differences_table()
         );
         crate::io::write_atomic(&with("md"), markdown.as_bytes())?;
         let names: Vec<String> = self.methods.first().map(|m| m.stages.iter().map(|s| s.stage.clone()).collect()).unwrap_or_default();
@@ -358,6 +396,27 @@ mod tests {
         EpisodeResult { episode_id: 0, stages_completed: 0, stages: 2, steps: 10 * steps.len(), outcomes }
     }
 
+    fn report(methods: Vec<MethodReport>) -> Report {
+        Report { task: Task::TidyHouse, split: Split::CrossLayout, episodes: 2, evaluation_seeds: vec![0], methods }
+    }
+
+    /// A method of one run, its episodes given as (episode id, whether it completed the task).
+    fn method(name: &str, outcomes: &[(usize, bool)]) -> MethodReport {
+        let episodes = outcomes.iter().map(|&(id, full)| EpisodeResult { episode_id: id, stages_completed: if full { 2 } else { 1 }, stages: 2, steps: 1, outcomes: Vec::new() }).collect();
+        MethodReport { method: name.into(), stages: Vec::new(), runs: vec![Run { training_seed: None, evaluation_seed: 0, completion: vec![0.0, 0.0], episodes }] }
+    }
+
+    #[test]
+    fn methods_differ_by_their_success_paired_by_episode() {
+        // a: episode 0 always, episode 1 never; b: never; c: episode 0 only, and not episode 1 at all.
+        let a = method("a", &[(0, true), (0, true), (1, false), (1, false)]);
+        let b = method("b", &[(0, false), (1, false)]);
+        let c = method("c", &[(0, true)]);
+        let rows: Vec<String> = report(vec![a, b, c]).differences_table().lines().skip(2).map(str::to_string).collect();
+        // Differences 1 and 0 over the two episodes: mean 0.5, standard deviation √0.5, standard error 0.5.
+        assert_eq!(rows, ["| a − b | +50.0 | 50.0 | 2 |"], "a pair with one episode in common has no standard error, and no row");
+    }
+
     #[test]
     fn a_handoff_is_counted_by_how_the_step_before_ended_and_a_step_cut_off_by_the_task_is_not() {
         use Ending::{Done, TaskLimit, TimeLimit};
@@ -366,7 +425,7 @@ mod tests {
             episode(&[("Navigate(a)", TimeLimit), ("Pick(a)", Done), ("Navigate(b)", TimeLimit), ("Place(b)", TaskLimit)]),
         ];
         let run = Run { training_seed: Some(0), evaluation_seed: 0, completion: vec![0.0, 0.0], episodes };
-        let report = Report { task: Task::TidyHouse, split: Split::CrossLayout, episodes: 2, evaluation_seeds: vec![0], methods: vec![MethodReport { method: "m".into(), stages: Vec::new(), runs: vec![run] }] };
+        let report = report(vec![MethodReport { method: "m".into(), stages: Vec::new(), runs: vec![run] }]);
         let rows: Vec<String> = report.handoffs_table().lines().skip(2).map(str::to_string).collect();
         assert_eq!(
             rows,
