@@ -56,16 +56,24 @@ fn stage_rates(names: &[String], runs: &[Run]) -> Vec<StageRate> {
         .enumerate()
         .map(|(i, name)| {
             let values: Vec<f64> = runs.iter().map(|r| r.completion[i]).collect();
-            let mean = values.iter().sum::<f64>() / k.max(1.0);
-            let standard_error = if runs.len() > 1 {
-                (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1.0)).sqrt() / k.sqrt()
+            let (completion, standard_error) = if runs.len() > 1 {
+                mean_and_standard_error(&values)
             } else {
+                let mean = values.iter().sum::<f64>() / k.max(1.0);
                 let n = runs.first().map_or(1, |r| r.episodes.len().max(1)) as f64;
-                (mean * (1.0 - mean) / n).sqrt()
+                (mean, (mean * (1.0 - mean) / n).sqrt())
             };
-            StageRate { stage: name.clone(), completion: mean, standard_error }
+            StageRate { stage: name.clone(), completion, standard_error }
         })
         .collect()
+}
+
+/// The mean of two or more `values` and its standard error (the sample standard deviation over
+/// √n).
+fn mean_and_standard_error(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    (mean, (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() / n.sqrt())
 }
 
 /// Evaluates each method (given once per training seed) on `episodes` from each evaluation
@@ -310,7 +318,7 @@ impl Report {
                 for e in m.runs.iter().flat_map(|r| &r.episodes) {
                     let (runs, full) = tally.entry(e.episode_id).or_default();
                     *runs += 1;
-                    *full += usize::from(e.stages_completed == e.stages);
+                    *full += usize::from(e.completed_the_task());
                 }
                 tally.into_iter().map(|(episode, (runs, full))| (episode, full as f64 / runs as f64)).collect()
             })
@@ -318,13 +326,11 @@ impl Report {
         for (i, a) in self.methods.iter().enumerate() {
             for (j, b) in self.methods.iter().enumerate().skip(i + 1) {
                 let differences: Vec<f64> = per_episode[i].iter().filter_map(|(episode, x)| per_episode[j].get(episode).map(|y| x - y)).collect();
-                let n = differences.len() as f64;
                 if differences.len() < 2 {
                     continue;
                 }
-                let mean = differences.iter().sum::<f64>() / n;
-                let variance = differences.iter().map(|d| (d - mean).powi(2)).sum::<f64>() / (n - 1.0);
-                table.push_str(&format!("| {} − {} | {:+.1} | {:.1} | {} |\n", a.method, b.method, 100.0 * mean, 100.0 * (variance / n).sqrt(), differences.len()));
+                let (mean, standard_error) = mean_and_standard_error(&differences);
+                table.push_str(&format!("| {} − {} | {:+.1} | {:.1} | {} |\n", a.method, b.method, 100.0 * mean, 100.0 * standard_error, differences.len()));
             }
         }
         table

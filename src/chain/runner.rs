@@ -466,6 +466,13 @@ pub struct EpisodeResult {
     pub outcomes: Vec<StepOutcome>,
 }
 
+impl EpisodeResult {
+    /// Whether the episode completed its task: every stage, in order.
+    pub fn completed_the_task(&self) -> bool {
+        self.stages_completed == self.stages
+    }
+}
+
 /// Runs `method` on `episode`: the task's plan, skill after skill, from a start drawn from the
 /// evaluation seed `seed` (a uniform navigable cell and heading, the arm at rest).
 pub fn run_episode(episode: &Episode, method: &Method, seed: u64) -> Result<EpisodeResult, ChainError> {

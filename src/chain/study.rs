@@ -259,7 +259,7 @@ pub fn run_study(config: &StudyConfig, out: &Path, threads: usize, workers: &dyn
                 progress.reused += 1;
                 continue;
             }
-            let what = format!("evaluate {} {}", task.name(), split.name());
+            let what = evaluation_stage(task, split);
             watch.stage(&what);
             let episodes = read_episodes(&split_path(Path::new("episodes"), task, split))?;
             let episodes = &episodes[..config.episodes.min(episodes.len())];
@@ -335,7 +335,7 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
                     // Per method: runs journaled, and of those the full-task completions.
                     let mut methods: Vec<(String, usize, usize)> = Vec::new();
                     for entry in &journaled {
-                        let full = usize::from(entry.result.stages_completed == entry.result.stages);
+                        let full = usize::from(entry.result.completed_the_task());
                         match methods.iter_mut().find(|(name, ..)| *name == entry.method) {
                             Some((_, runs, done)) => (*runs, *done) = (*runs + 1, *done + full),
                             None => methods.push((entry.method.clone(), 1, full)),
@@ -344,7 +344,7 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
                     let so_far = methods.iter().map(|(name, runs, done)| format!("{name} {runs} runs, {:.1}% full-task", 100.0 * *done as f64 / *runs as f64)).collect::<Vec<_>>();
                     // The pace of the runs this study journaled: runs copied in from elsewhere
                     // (an early evaluation) make it look faster than it is.
-                    let spent = timings.spent(&format!("evaluate {} {}", task.name(), split.name())).filter(|&seconds| seconds > 0.0);
+                    let spent = timings.spent(&evaluation_stage(task, split)).filter(|&seconds| seconds > 0.0);
                     let left = spent.map_or(String::new(), |seconds| {
                         let seconds_left = seconds / journaled.len() as f64 * total.saturating_sub(journaled.len()) as f64;
                         format!(", about {} left at the pace so far", duration(seconds_left))
@@ -356,6 +356,12 @@ pub fn status(config: &StudyConfig, out: &Path) -> Result<String, ChainError> {
         }
     }
     Ok(text)
+}
+
+/// The evaluation of `task` on `split` as a stage of `timings.json`: `run-study` clocks it under
+/// this name and `status` reads its pace from it.
+fn evaluation_stage(task: Task, split: Split) -> String {
+    format!("evaluate {} {}", task.name(), split.name())
 }
 
 /// A span of time as a person reads it: minutes up to 90, hours beyond.
