@@ -497,6 +497,61 @@ fn inverse_kinematics_holds_a_joint_at_its_limit_and_moves_the_others() {
     assert_ne!(arm.inverse_kinematics_step(&data, up, 0.05).unwrap()[1], 0.0);
 }
 
+/// A one-object world: the object `name` of the catalogue's first kind at `position`, over a
+/// floor.
+fn lone_object(name: &str, position: [f64; 3]) -> (Arc<Model>, Data, m3::task::grasp::Graspable) {
+    use m3::mujoco::mjcf::Element;
+    let kind = &m3::scene::objects::CATALOG[0];
+    let mjcf = Element::new("mujoco")
+        .child(Element::new("option").attr("timestep", m3::PHYSICS_TIMESTEP).attr("cone", "elliptic"))
+        .child(
+            Element::new("worldbody")
+                .child(Element::new("geom").attr("type", "plane").attr("size", "20 20 0.1"))
+                .child(kind.body(name, position, [1.0, 0.0, 0.0, 0.0])),
+        );
+    let model = Arc::new(Model::from_xml_string(&mjcf.to_xml()).unwrap());
+    let object = m3::task::grasp::Graspable::bind(&model, name).unwrap();
+    let data = Data::new(&model).unwrap();
+    (model, data, object)
+}
+
+#[test]
+fn an_object_thrown_at_21_m_per_s_flies_no_faster_than_the_speed_limit() {
+    use m3::task::grasp::MAX_OBJECT_SPEED;
+    // As fast as the object traced flying off in a Pick episode (0.7 m a control step).
+    let (_model, mut data, thrown) = lone_object("thrown", [0.0, 0.0, 1.0]);
+    data.qvel_mut()[0..3].copy_from_slice(&[20.0, 6.0, 2.0]);
+    let mut fastest = 0.0f64;
+    for _ in 0..120 {
+        data.step().unwrap();
+        thrown.limit_motion(&mut data);
+        fastest = fastest.max(data.qvel()[0..3].iter().map(|v| v * v).sum::<f64>().sqrt());
+    }
+    assert!(fastest <= MAX_OBJECT_SPEED * 1.0001, "flew at {fastest:.1} m/s");
+    assert!(fastest > MAX_OBJECT_SPEED * 0.9, "slowed to {fastest:.1} m/s, below the limit");
+}
+
+#[test]
+fn the_speed_limit_leaves_an_object_dropped_from_two_metres_alone() {
+    // A fall from 2 m lands at 6.3 m/s: the limit must not touch it, so the limited fall is
+    // the free fall, step for step.
+    let fall = |limited: bool| {
+        let (_model, mut data, dropped) = lone_object("dropped", [0.0, 0.0, 2.0]);
+        let mut heights = Vec::new();
+        for _ in 0..(0.8 / m3::PHYSICS_TIMESTEP) as usize {
+            data.step().unwrap();
+            if limited {
+                dropped.limit_motion(&mut data);
+            }
+            heights.push(data.qpos()[2]);
+        }
+        heights
+    };
+    let free = fall(false);
+    assert!(free.last().unwrap() < &0.2, "the object did not land: {:.2} m", free.last().unwrap());
+    assert_eq!(fall(true), free);
+}
+
 #[test]
 fn objects_squeezed_out_spinning_land_without_the_physics_diverging() {
     use m3::mujoco::mjcf::Element;
@@ -523,7 +578,7 @@ fn objects_squeezed_out_spinning_land_without_the_physics_diverging() {
                 return Err(format!("{} diverged at step {step}: {warnings}", kind.id));
             }
             if limited {
-                spinner.limit_spin(&mut data);
+                spinner.limit_motion(&mut data);
             }
             fastest = fastest.max(data.qvel()[3..6].iter().map(|w| w * w).sum::<f64>().sqrt());
         }

@@ -29,6 +29,14 @@ pub const GRASP_RANGE: f64 = 0.15;
 /// turns at 30 rad/s.
 pub const MAX_OBJECT_SPIN: f64 = 50.0;
 
+/// The fastest an object may fly (m/s), as Unity caps the speed at which its physics pushes a
+/// body out of another (`Physics.defaultMaxDepenetrationVelocity`, 10 m/s). An object squeezed
+/// out of the gripper can leave at 20 m/s or more (one traced in a Pick episode flew 0.7 m a
+/// control step), far across the apartment, and Pick's distance term charges for every metre of
+/// its flight. Nothing the robot does legitimately comes near it: the base moves at 3 m/s at
+/// most, a held object's velocity is zeroed, and an object dropped from 2 m lands at 6.3 m/s.
+pub const MAX_OBJECT_SPEED: f64 = 10.0;
+
 /// A free-jointed body that can be grasped.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Graspable {
@@ -44,13 +52,13 @@ impl Graspable {
         Ok(Graspable { body: model.body_id(name)?, qpos: model.joint_qpos_address(joint)?, dof: model.joint_dof_address(joint)? })
     }
 
-    /// Slows the object's spin to [`MAX_OBJECT_SPIN`] where it is faster.
-    pub fn limit_spin(&self, data: &mut Data) {
-        let angular = &mut data.qvel_mut()[self.dof + 3..self.dof + 6];
-        let spin = angular.iter().map(|w| w * w).sum::<f64>().sqrt();
-        if spin > MAX_OBJECT_SPIN {
-            angular.iter_mut().for_each(|w| *w *= MAX_OBJECT_SPIN / spin);
-        }
+    /// Slows the object's flight to [`MAX_OBJECT_SPEED`] and its spin to [`MAX_OBJECT_SPIN`]
+    /// where they are faster, keeping their directions.
+    pub fn limit_motion(&self, data: &mut Data) {
+        let velocity = &mut data.qvel_mut()[self.dof..self.dof + 6];
+        let (linear, angular) = velocity.split_at_mut(3);
+        scale_down_to(linear, MAX_OBJECT_SPEED);
+        scale_down_to(angular, MAX_OBJECT_SPIN);
     }
 
     /// Teleports the object to `pose`, at rest.
@@ -59,6 +67,14 @@ impl Graspable {
         let q = pose.rotation.quaternion();
         data.qpos_mut()[self.qpos..self.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
         data.qvel_mut()[self.dof..self.dof + 6].fill(0.0);
+    }
+}
+
+/// Scales `vector` down to the norm `most` where it is longer.
+fn scale_down_to(vector: &mut [f64], most: f64) {
+    let norm = vector.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if norm > most {
+        vector.iter_mut().for_each(|v| *v *= most / norm);
     }
 }
 

@@ -311,8 +311,9 @@ impl EnvState {
 
     /// One control step: move the base, add the arm deltas to the PD targets, grasp or
     /// release as the gripper command and `mask` allow, then simulate four physics steps with
-    /// the held object following the gripper, no object spinning faster than
-    /// [`super::grasp::MAX_OBJECT_SPIN`] and no arm joint turning faster than
+    /// the held object following the gripper, no object flying faster than
+    /// [`super::grasp::MAX_OBJECT_SPEED`] or spinning faster than
+    /// [`super::grasp::MAX_OBJECT_SPIN`], and no arm joint turning faster than
     /// [`crate::robot::MAX_ARM_SPEED`]. The collision force is the largest of the four.
     pub fn control_step(&mut self, action: &Action, mask: GripperMask) -> Result<StepEvents, TaskError> {
         let mut events = StepEvents::default();
@@ -349,7 +350,7 @@ impl EnvState {
                 return Err(TaskError::Diverged(warnings.naming_bodies(&self.scene.model)));
             }
             for object in &self.grasp.objects {
-                object.limit_spin(data);
+                object.limit_motion(data);
             }
             self.robot.limit_arm_speed(data);
             force = force.max(self.collision_force());
