@@ -497,11 +497,10 @@ fn inverse_kinematics_holds_a_joint_at_its_limit_and_moves_the_others() {
     assert_ne!(arm.inverse_kinematics_step(&data, up, 0.05).unwrap()[1], 0.0);
 }
 
-/// A one-object world: the object `name` of the catalogue's first kind at `position`, over a
-/// floor.
-fn lone_object(name: &str, position: [f64; 3]) -> (Arc<Model>, Data, m3::task::grasp::Graspable) {
+/// A one-object world: an object of `kind` named `name` at `position`, over a floor (a plane,
+/// which MuJoCo makes infinite).
+fn lone_object(kind: &m3::scene::objects::ObjectKind, name: &str, position: [f64; 3]) -> (Arc<Model>, Data, m3::task::grasp::Graspable) {
     use m3::mujoco::mjcf::Element;
-    let kind = &m3::scene::objects::CATALOG[0];
     let mjcf = Element::new("mujoco")
         .child(Element::new("option").attr("timestep", m3::PHYSICS_TIMESTEP).attr("cone", "elliptic"))
         .child(
@@ -519,7 +518,7 @@ fn lone_object(name: &str, position: [f64; 3]) -> (Arc<Model>, Data, m3::task::g
 fn an_object_thrown_at_21_m_per_s_flies_no_faster_than_the_speed_limit() {
     use m3::task::grasp::MAX_OBJECT_SPEED;
     // As fast as the object traced flying off in a Pick episode (0.7 m a control step).
-    let (_model, mut data, thrown) = lone_object("thrown", [0.0, 0.0, 1.0]);
+    let (_model, mut data, thrown) = lone_object(&m3::scene::objects::CATALOG[0], "thrown", [0.0, 0.0, 1.0]);
     data.qvel_mut()[0..3].copy_from_slice(&[20.0, 6.0, 2.0]);
     let mut fastest = 0.0f64;
     for _ in 0..120 {
@@ -536,7 +535,7 @@ fn the_speed_limit_leaves_an_object_dropped_from_two_metres_alone() {
     // A fall from 2 m lands at 6.3 m/s: the limit must not touch it, so the limited fall is
     // the free fall, step for step.
     let fall = |limited: bool| {
-        let (_model, mut data, dropped) = lone_object("dropped", [0.0, 0.0, 2.0]);
+        let (_model, mut data, dropped) = lone_object(&m3::scene::objects::CATALOG[0], "dropped", [0.0, 0.0, 2.0]);
         let mut heights = Vec::new();
         for _ in 0..(0.8 / m3::PHYSICS_TIMESTEP) as usize {
             data.step().unwrap();
@@ -554,22 +553,12 @@ fn the_speed_limit_leaves_an_object_dropped_from_two_metres_alone() {
 
 #[test]
 fn objects_squeezed_out_spinning_land_without_the_physics_diverging() {
-    use m3::mujoco::mjcf::Element;
     use m3::scene::objects::CATALOG;
-    use m3::task::grasp::{Graspable, MAX_OBJECT_SPIN};
+    use m3::task::grasp::MAX_OBJECT_SPIN;
     // Each object let fall 2 cm onto the floor spinning as one squeezed out of the gripper did in
     // a traced episode (about 240 rad/s), two seconds at 120 Hz.
     let lands = |kind: &m3::scene::objects::ObjectKind, limited: bool| -> Result<f64, String> {
-        let mjcf = Element::new("mujoco")
-            .child(Element::new("option").attr("timestep", m3::PHYSICS_TIMESTEP).attr("cone", "elliptic"))
-            .child(
-                Element::new("worldbody")
-                    .child(Element::new("geom").attr("type", "plane").attr("size", "5 5 0.1"))
-                    .child(kind.body("spinner", [0.0, 0.0, 0.07], [1.0, 0.0, 0.0, 0.0])),
-            );
-        let model = Arc::new(Model::from_xml_string(&mjcf.to_xml()).unwrap());
-        let spinner = Graspable::bind(&model, "spinner").unwrap();
-        let mut data = Data::new(&model).unwrap();
+        let (_model, mut data, spinner) = lone_object(kind, "spinner", [0.0, 0.0, 0.07]);
         data.qvel_mut()[3..6].copy_from_slice(&[120.0, 105.0, 178.0]);
         let mut fastest = 0.0f64;
         for step in 0..240 {
