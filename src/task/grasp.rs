@@ -56,9 +56,10 @@ impl Graspable {
     /// where they are faster, keeping their directions.
     pub fn limit_motion(&self, data: &mut Data) {
         let velocity = &mut data.qvel_mut()[self.dof..self.dof + 6];
-        let (linear, angular) = velocity.split_at_mut(3);
-        scale_down_to(linear, MAX_OBJECT_SPEED);
-        scale_down_to(angular, MAX_OBJECT_SPIN);
+        let linear = Vector3::from_column_slice(&velocity[..3]).cap_magnitude(MAX_OBJECT_SPEED);
+        let angular = Vector3::from_column_slice(&velocity[3..]).cap_magnitude(MAX_OBJECT_SPIN);
+        velocity[..3].copy_from_slice(linear.as_slice());
+        velocity[3..].copy_from_slice(angular.as_slice());
     }
 
     /// Teleports the object to `pose`, at rest.
@@ -67,14 +68,6 @@ impl Graspable {
         let q = pose.rotation.quaternion();
         data.qpos_mut()[self.qpos..self.qpos + 7].copy_from_slice(&[t.x, t.y, t.z, q.w, q.i, q.j, q.k]);
         data.qvel_mut()[self.dof..self.dof + 6].fill(0.0);
-    }
-}
-
-/// Scales `vector` down to the norm `most` where it is longer.
-fn scale_down_to(vector: &mut [f64], most: f64) {
-    let norm = vector.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if norm > most {
-        vector.iter_mut().for_each(|v| *v *= most / norm);
     }
 }
 
