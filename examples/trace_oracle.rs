@@ -14,7 +14,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use m3::mujoco::ObjKind;
-use m3::task::oracle::Oracle;
+use m3::oracle::Oracle;
 use m3::task::{EnvConfig, RearrangeEnv};
 use nalgebra::Point3;
 

@@ -10,7 +10,7 @@ use m3::chain::runner::MethodConfig;
 use m3::chain::{Method, run_episode};
 use m3::episode::{Task, read_episodes};
 use m3::task::monolithic::{MonolithicConfig, Phase, phase};
-use m3::task::oracle::Oracle;
+use m3::oracle::Oracle;
 use m3::task::state::Distances;
 use m3::task::{RearrangeEnv, SubtaskConfig};
 

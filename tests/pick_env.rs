@@ -211,7 +211,7 @@ fn the_same_seed_gives_the_same_trajectory() {
 
 #[test]
 fn the_pick_oracle_succeeds_and_the_success_check_fires() {
-    use m3::task::oracle::Oracle;
+    use m3::oracle::Oracle;
     // Ten fixed starts of the mobile variant; the oracle is deterministic, so is the count
     // (9 of 10 when this test was written; 90 of 100 over seeds 0–99, see BENCHMARKS.md).
     let config = EnvConfig::from_file(Path::new("configs/skills/pick_mobile.toml")).unwrap();
@@ -238,7 +238,7 @@ fn the_pick_oracle_succeeds_and_the_success_check_fires() {
 
 #[test]
 fn the_fridge_pick_oracle_reaches_objects_deep_in_the_shelf() {
-    use m3::task::oracle::Oracle;
+    use m3::oracle::Oracle;
     use nalgebra::Point3;
     // Of the first 11 starts, those whose object stands more than 8 cm behind the shelf's middle
     // (8 of them). Reaching in with the damped least squares, the oracle picked none of these
@@ -269,7 +269,7 @@ fn the_fridge_pick_oracle_reaches_objects_deep_in_the_shelf() {
 
 #[test]
 fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
-    use m3::task::oracle::Oracle;
+    use m3::oracle::Oracle;
     // Starts where the base stands beside the open door's leaf, the arm at rest alongside it:
     // the oracle's first turn carried the arm into the leaf (10-12 kN within 3-8 steps) until
     // base commands were checked against the arm (BENCHMARKS.md, "Skill oracles").
@@ -293,7 +293,7 @@ fn the_fridge_pick_oracle_turns_without_knocking_the_arm_into_the_door() {
 
 #[test]
 fn the_fridge_pick_oracle_keeps_the_arms_collision_boxes_off_walls() {
-    use m3::task::oracle::Oracle;
+    use m3::oracle::Oracle;
     // Start 82: backing and turning by the apartment's outer wall, the forearm's box corner met
     // it (6 kN) while the line through the arm's joints stood 10 cm off; start 16: driving the
     // posed arm in, the forearm's box, 0.087 m to the right of the arm's plane, met the fridge's
@@ -375,7 +375,7 @@ fn the_fridge_pick_oracle_turns_the_wrist_toward_rest_while_the_base_backs_the_o
     // turn is.
     let mut env = RearrangeEnv::new(common::skill_config("pick_fridge_mobile")).unwrap();
     env.reset(Some(47)).unwrap();
-    let mut oracle = m3::task::oracle::Oracle::for_config(env.config());
+    let mut oracle = m3::oracle::Oracle::for_config(env.config());
     // The wrist flex, the arm's sixth joint: its PD target.
     let wrist = |env: &RearrangeEnv| env.state().unwrap().robot.arm_targets(env.state().unwrap().data())[5];
     let mut turned_backing_out = 0.0;

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 use indicatif::ProgressBar;
-use m3::task::oracle::Oracle;
+use m3::oracle::Oracle;
 use m3::task::{EnvConfig, RearrangeEnv};
 
 #[derive(Parser, Debug)]

@@ -35,7 +35,7 @@ use crate::rl::checkpoint::{Checkpoint, Spaces};
 use crate::rl::network::ActorCritic;
 use crate::scene::Apartment;
 use crate::task::action::Action;
-use crate::task::oracle::Oracle;
+use crate::oracle::Oracle;
 use crate::task::monolithic::Delivery;
 use crate::task::state::EnvState;
 use crate::task::observation::ObservationConfig;

@@ -3,8 +3,8 @@
 //! The seven skills' subtasks (Pick, Place, Open/Close drawer, Open/Close fridge, Navigate with
 //! a point or a region goal), each with stationary and mobile initial states; the continuous
 //! and discrete action spaces with per-skill gripper masks; the abstract grasp of objects and
-//! handles; collision forces; config-chosen observations (state, depth, laser); a vector
-//! environment; and the scripted oracles.
+//! handles; collision forces; config-chosen observations (state, depth, laser); and a vector
+//! environment. The scripted oracles that drive it are `crate::oracle`.
 
 pub mod action;
 pub mod articulated;
@@ -14,7 +14,6 @@ pub mod grasp;
 pub mod monolithic;
 pub mod navigate;
 pub mod observation;
-pub mod oracle;
 pub mod pick;
 pub mod place;
 pub mod reach;

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use m3::task::oracle::Oracle;
+use m3::oracle::Oracle;
 use m3::task::{EnvConfig, RearrangeEnv, StepResult};
 
 /// `configs/skills/{name}.toml` with state sensors only (no rendering: the tests stay fast).

@@ -17,10 +17,10 @@ pub use pick_place::{OracleTask, PickPlaceOracle};
 
 use nalgebra::Vector3;
 
-use super::action::{ACTION_DIM, ARM_SCALE};
-use super::env::EnvConfig;
-use super::state::EnvState;
-use super::subtask::SubtaskConfig;
+use crate::task::action::{ACTION_DIM, ARM_SCALE};
+use crate::task::env::EnvConfig;
+use crate::task::state::EnvState;
+use crate::task::subtask::SubtaskConfig;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
 use crate::scene::{DistanceField, NavGrid, Rect};
