@@ -188,3 +188,50 @@ fn a_method_loads_only_the_checkpoints_its_task_runs() {
     let text = run_episode(&episode, &methods[0], 0).err().unwrap().to_string();
     assert!(text.contains("the method has no skill for Open_dr(s0^1)"), "{text}");
 }
+
+/// Each subtask starts the same way in its environment and in a chain: the runner's set-up of a
+/// skill, applied to the state the environment's reset made, leaves its navigation grid, goal
+/// field and gripper exemption as they were (and names the same delivery).
+#[test]
+fn the_runner_sets_each_subtask_up_as_its_environment_starts_it() {
+    use m3::chain::runner::set_up_skill;
+    use m3::task::RearrangeEnv;
+    let skills = [
+        "pick_mobile",
+        "place_mobile",
+        "navigate_region",
+        "navigate_point",
+        "open_drawer_mobile",
+        "close_drawer_mobile",
+        "open_fridge_mobile",
+        "close_fridge_mobile",
+        "pick_fridge_mobile",
+        "place_fridge_mobile",
+        "mono_tidy_house",
+    ];
+    for skill in skills {
+        let config = common::skill_config(skill);
+        let episodes = read_episodes(&config.episodes).unwrap();
+        let mut started = 0;
+        for (seed, episode) in episodes.iter().take(6).enumerate() {
+            let mut env = RearrangeEnv::with_episodes(config.clone(), vec![episode.clone()].into()).unwrap();
+            // An episode may hold no target this skill works (a fridge skill's, say).
+            if env.reset(Some(seed as u64)).is_err() {
+                continue;
+            }
+            started += 1;
+            let state = env.state_mut().unwrap();
+            let navigable = |s: &m3::task::state::EnvState| s.grid.navigable_cells().collect::<Vec<_>>();
+            let field = |s: &m3::task::state::EnvState| s.goal_field.as_ref().map(|f| f.metres.clone());
+            let (grid, goal_field, exempt) = (navigable(state), field(state), state.gripper_contacts_exempt());
+            let target = episode.targets.iter().find(|t| episode.object_index(&t.object) == Some(state.target)).unwrap();
+            let (goal, receptacle) = (state.goal, state.work_receptacle.clone());
+            let delivery = set_up_skill(state, &config, state.target, target, goal, &receptacle);
+            assert_eq!(navigable(state), grid, "{skill}, episode {}: the grid", episode.episode_id);
+            assert_eq!(field(state), goal_field, "{skill}, episode {}: the goal field", episode.episode_id);
+            assert_eq!(state.gripper_contacts_exempt(), exempt, "{skill}: the gripper exemption");
+            assert_eq!(delivery.map(|d| d.goal), (skill == "mono_tidy_house").then(|| target.goal.into()), "{skill}: the delivery");
+        }
+        assert!(started > 0, "{skill}: no start among the first episodes");
+    }
+}

@@ -27,7 +27,7 @@ use serde::Deserialize;
 
 use super::plan::{Container, End, PlanStep, Skill, plan};
 use super::stages::{Progress, StageError};
-use crate::episode::{Episode, Task};
+use crate::episode::{Episode, Target, Task};
 use crate::mujoco::Renderer;
 use crate::rl::RlError;
 use crate::rl::act::Acting;
@@ -39,7 +39,7 @@ use crate::oracle::Oracle;
 use crate::task::monolithic::Delivery;
 use crate::task::state::EnvState;
 use crate::task::observation::ObservationConfig;
-use crate::task::{EnvConfig, GripperMask, TaskError, navigate};
+use crate::task::{EnvConfig, GripperMask, TaskError};
 
 /// Within this distance of rest (m) the manipulation skills may end.
 pub const REST_DISTANCE: f64 = 0.15;
@@ -596,15 +596,7 @@ fn run_plan(episode: &Episode, method: &Method, run: &mut EpisodeRun, watch: &mu
             End::Start => (Vector3::from(target.start), target.start_receptacle.as_str()),
             End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),
         };
-        let state = &mut run.state;
-        state.retarget(object, goal, receptacle);
-        refresh_grid(state, config);
-        if let Some(nav) = config.subtask.navigation() {
-            state.goal_field = navigate::goal_field(nav, &state.apartment, receptacle, goal);
-        }
-        if config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
-            state.exempt_gripper_contacts();
-        }
+        set_up_skill(&mut run.state, config, object, target, goal, receptacle);
         if !run.run(label, driver_for(skill), config, Rule::Step(step.skill), step.skill == Skill::Place, watch)? {
             break;
         }
@@ -621,19 +613,14 @@ fn run_monolithic(episode: &Episode, method: &Method, run: &mut EpisodeRun, watc
         .monolithic(episode.task)
         .ok_or_else(|| TaskError::State(format!("the method has no monolithic policy for {}", episode.task.name())))?;
     let config = &skill.config;
-    let nav = config.subtask.navigation_reward().ok_or_else(|| TaskError::State("a monolithic skill config pays a navigation reward".into()))?;
     for (i, target) in episode.targets.iter().enumerate() {
         let label = format!("Monolithic(s0^{0} → s*^{0})", i + 1);
         if run.out_of_time(label.clone()) {
             continue;
         }
         let object = object_index(episode, &target.object)?;
-        let start = Vector3::from(target.start);
-        let state = &mut run.state;
-        state.retarget(object, start, &target.start_receptacle);
-        refresh_grid(state, config);
-        state.goal_field = navigate::goal_field(nav, &state.apartment, &target.start_receptacle, start);
-        let delivery = Delivery::of(nav, &state.apartment, target);
+        let delivery = set_up_skill(&mut run.state, config, object, target, Vector3::from(target.start), &target.start_receptacle)
+            .ok_or_else(|| TaskError::State("a monolithic skill config delivers its target: its subtask must be \"monolithic\"".into()))?;
         if !run.run(label, driver_for(skill), config, Rule::Monolithic(&delivery), true, watch)? {
             break;
         }
@@ -641,16 +628,23 @@ fn run_monolithic(episode: &Episode, method: &Method, run: &mut EpisodeRun, watc
     Ok(())
 }
 
+/// Points the chain's state at `target` (object `object`) for the skill of `config`, working at
+/// `goal` on `receptacle`: the grid rebuilt with the doors as they stand, and the subtask's own
+/// set-up, as a skill's environment starts it. Returns the monolithic baseline's delivery.
+pub fn set_up_skill(state: &mut EnvState, config: &EnvConfig, object: usize, target: &Target, goal: Vector3<f64>, receptacle: &str) -> Option<Delivery> {
+    state.retarget(object, goal, receptacle);
+    refresh_grid(state, config);
+    config.subtask.setup(&state.apartment, target, goal, receptacle).apply(state)
+}
+
 /// Rebuilds the navigation grid with the doors as they stand now (skills open and close them),
 /// leaving out a door the coming skill itself moves, as the skill environments do.
 fn refresh_grid(state: &mut EnvState, config: &EnvConfig) {
     let data = state.data();
-    let mut joints: std::collections::BTreeMap<String, f64> =
-        state.apartment.articulations.iter().zip(&state.grasp.handles).map(|(a, h)| (a.shape.joint.clone(), h.position(data))).collect();
-    if let (Some(_), Some(index)) = (config.subtask.articulated(), state.work_handle) {
-        joints.remove(&state.apartment.articulations[index].shape.joint);
-    }
-    state.apartment.open_doors(&joints);
+    let joints = state.apartment.articulations.iter().zip(&state.grasp.handles).map(|(a, h)| (a.shape.joint.clone(), h.position(data))).collect();
+    let container = state.work_handle.map(|index| state.apartment.articulations[index].shape.joint.clone());
+    let doors = config.subtask.grid_doors(joints, container.as_deref());
+    state.apartment.open_doors(&doors);
     state.grid = state.apartment.grid.clone();
 }
 

@@ -18,7 +18,7 @@ use serde::Deserialize;
 
 use super::force::ForceRule;
 use super::grasp::Grip;
-use super::subtask::{Failure, FailureKind};
+use super::subtask::{Failure, FailureKind, Verdict};
 use super::state::{Distances, EnvState, StepEvents};
 
 /// Which articulation a skill works and which way.
@@ -180,21 +180,26 @@ impl ArticulatedFailure {
         }
     }
 
-    pub fn failure(self) -> Failure {
-        let kind = match self {
+}
+
+impl From<ArticulatedFailure> for Failure {
+    fn from(failure: ArticulatedFailure) -> Failure {
+        let kind = match failure {
             ArticulatedFailure::TooMuchForce => FailureKind::Force,
             ArticulatedFailure::WrongGrasp => FailureKind::WrongObject,
             ArticulatedFailure::Slipped | ArticulatedFailure::ReleasedEarly => FailureKind::Dropped,
             ArticulatedFailure::OutOfRegion => FailureKind::RegionLeft,
             ArticulatedFailure::Undone | ArticulatedFailure::TooFast => FailureKind::Other,
         };
-        Failure { reason: self.name(), kind }
+        Failure { reason: failure.name(), kind }
     }
 }
 
-/// The articulation at its goal, nothing held, the end-effector back near rest.
-pub fn success(p: &ArticulatedParams, s: &EnvState) -> bool {
-    s.work_joint().is_some_and(|q| p.done(q)) && s.grasp.held().is_none() && s.ee_to_rest() <= p.rest_tolerance
+/// Success (the articulation at its goal, nothing held, the end-effector back near rest) and
+/// failure after the step from `before` to `s`.
+pub fn evaluate(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> Verdict<ArticulatedFailure> {
+    let success = s.work_joint().is_some_and(|q| p.done(q)) && s.grasp.held().is_none() && s.ee_to_rest() <= p.rest_tolerance;
+    Verdict { success, failure: failure(p, before, s, events) }
 }
 
 /// Whether the base stands in the allowed region.
@@ -207,7 +212,7 @@ pub fn in_region(p: &ArticulatedParams, s: &EnvState) -> bool {
     (x0..=x1).contains(&local.x) && (y0..=y1).contains(&local.y)
 }
 
-pub fn failure(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> Option<ArticulatedFailure> {
+fn failure(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> Option<ArticulatedFailure> {
     let joint = s.work_joint()?;
     let work = s.work_handle.map(Grip::Handle);
     let reference_rule = s.force.rule() == ForceRule::Reference;
@@ -230,8 +235,8 @@ pub fn failure(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: 
     }
 }
 
-/// The reward of the step from `before` to `s`.
-pub fn reward(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+/// The reward of the step from `before` to `s`, whose `verdict` [`evaluate`] gave.
+pub fn reward(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &StepEvents, verdict: &Verdict<ArticulatedFailure>) -> f64 {
     let now = Distances::of(s);
     let done = p.done(now.joint);
     let work = s.work_handle.map(Grip::Handle);
@@ -251,14 +256,14 @@ pub fn reward(p: &ArticulatedParams, before: &Distances, s: &EnvState, events: &
     if done {
         r += p.distance_to_rest * (before.ee_to_rest - now.ee_to_rest);
     }
-    if success(p, s) {
+    if verdict.success {
         r += p.success_bonus;
     }
     let summed_rule = s.force.rule() == ForceRule::Summed;
     if summed_rule && p.max_accumulated_force.is_some_and(|limit| s.force.passed(limit)) {
         r -= p.accumulated_force_penalty;
     }
-    match failure(p, before, s, events) {
+    match verdict.failure {
         Some(ArticulatedFailure::TooMuchForce) => r -= p.collision_penalty,
         Some(ArticulatedFailure::WrongGrasp) => r -= p.wrong_grasp_penalty,
         Some(ArticulatedFailure::Slipped) => r -= p.slip_penalty,

@@ -13,16 +13,16 @@ use serde::Deserialize;
 use super::action::{ACTION_DIM, Action, ActionSpace, GripperMask, NAV_ACTIONS};
 use super::force::{ForceMeter, ForceRule};
 use super::monolithic::Delivery;
-use super::navigate::{self, Towards};
+use super::navigate::Towards;
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
-use super::subtask::{Failure, FailureKind, SubtaskConfig};
+use super::subtask::{Failure, FailureKind, SubtaskConfig, TargetIn};
 use super::TaskError;
 use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
 use crate::robot::BasePose;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Apartment, ArticulationKind, Cell};
+use crate::scene::{Apartment, Cell};
 
 /// Where a skill starts (the paper's stationary and mobile variants).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -37,34 +37,6 @@ pub enum InitialState {
     Region,
     /// Any navigable cell, any heading (navigation).
     Anywhere,
-}
-
-/// Where a skill's targets rest (at the end it works: s0, or s* for Place).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum TargetIn {
-    Drawer,
-    Fridge,
-    /// An open receptacle (table, counter, sofa…).
-    Open,
-}
-
-impl TargetIn {
-    fn of(apartment: &Apartment, receptacle: &str) -> TargetIn {
-        match apartment.container_of(receptacle).map(|c| c.shape.kind) {
-            Some(ArticulationKind::Drawer) => TargetIn::Drawer,
-            Some(ArticulationKind::Door) => TargetIn::Fridge,
-            None => TargetIn::Open,
-        }
-    }
-
-    fn describe(self) -> &'static str {
-        match self {
-            TargetIn::Drawer => "in a drawer",
-            TargetIn::Fridge => "in the fridge",
-            TargetIn::Open => "on an open receptacle",
-        }
-    }
 }
 
 /// Noise on every start (hab-m3-facts.md): Gaussian, clipped.
@@ -327,12 +299,9 @@ impl RearrangeEnv {
         Ok(Some(BasePose::new(x, y, yaw)))
     }
 
-    /// Which targets the skill may work: the config's choice, else a drawer for the drawer
-    /// skills and the fridge for the fridge skills.
+    /// Which targets the skill may work: the config's choice, else the subtask's.
     fn target_in(&self) -> Option<TargetIn> {
-        self.config.target_in.or_else(|| {
-            self.config.subtask.articulated().map(|(skill, _)| if skill.is_fridge() { TargetIn::Fridge } else { TargetIn::Drawer })
-        })
+        self.config.target_in.or(self.config.subtask.start_rules().target_in)
     }
 
     /// Sets the container (to `container_joint`, drawn from the config's range) and the other
@@ -359,9 +328,10 @@ impl RearrangeEnv {
         if let Some(seed) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(seed);
         }
+        let rules = self.config.subtask.start_rules();
         for _ in 0..START_TRIES {
             let episode = self.episodes[self.rng.random_range(0..self.episodes.len())].clone();
-            let at_start = match self.config.subtask.towards() {
+            let at_start = match rules.towards {
                 Towards::Start => true,
                 Towards::Goal => false,
                 Towards::Either => self.rng.random_bool(0.5),
@@ -399,39 +369,22 @@ impl RearrangeEnv {
             if let (Some(q), Some(joint)) = (container_joint, &container) {
                 joints.insert(joint.clone(), q);
             }
-            // A door the skill itself moves stays out: the base follows it as it swings.
-            if let (Some(_), Some(joint)) = (self.config.subtask.articulated(), &container) {
-                joints.remove(joint);
+            apartment.open_doors(&self.config.subtask.grid_doors(joints, container.as_deref()));
+            let setup = self.config.subtask.setup(&apartment, target, goal, &receptacle);
+            if !setup.reachable() {
+                continue;
             }
-            apartment.open_doors(&joints);
-            let goal_field = match self.config.subtask.navigation_reward() {
-                Some(nav) => match navigate::goal_field(nav, &apartment, &receptacle, goal) {
-                    Some(field) => Some(field),
-                    None => continue,
-                },
-                None => None,
-            };
-            let delivery = match &self.config.subtask {
-                SubtaskConfig::Monolithic(mono) => match Delivery::of(&mono.navigate, &apartment, target) {
-                    delivery if delivery.field.is_some() => Some(delivery),
-                    _ => continue,
-                },
-                _ => None,
-            };
             let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };
             let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
             state.force = ForceMeter::new(self.config.force_rule);
-            state.goal_field = goal_field;
-            if self.config.subtask.articulated().is_some_and(|(skill, _)| skill.is_fridge()) {
-                state.exempt_gripper_contacts();
-            }
+            let delivery = setup.apply(&mut state);
             self.set_articulations(&mut state, &episode, container_joint)?;
-            if self.config.subtask.navigation().is_none() {
+            if rules.perturbs_end_effector {
                 let noise = &self.config.start_noise;
                 let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
                 state.perturb_end_effector(offset)?;
             }
-            if self.config.subtask.starts_holding(at_start) {
+            if rules.holds_at_goal && !at_start {
                 let ee = state.robot.end_effector(state.data())?;
                 state.grasp.attach(index, &mut state.scene.data, &ee)?;
             }
@@ -440,9 +393,7 @@ impl RearrangeEnv {
             if state.force.peak > 0.0 {
                 continue;
             }
-            if let Some(nav) = self.config.subtask.navigation()
-                && navigate::at_goal(nav, &Distances::of(&state))
-            {
+            if self.config.subtask.starts_done(&Distances::of(&state)) {
                 continue;
             }
             state.force.restart();

@@ -24,7 +24,7 @@ use super::navigate::{self, NavigateConfig};
 use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
 use super::state::{Distances, EnvState, StepEvents};
-use super::subtask::Judgement;
+use super::subtask::{Judgement, Verdict};
 use crate::episode::Target;
 use crate::scene::{Apartment, DistanceField};
 
@@ -72,19 +72,28 @@ pub fn phase(config: &MonolithicConfig, delivering: bool, d: &Distances) -> Phas
     }
 }
 
-/// The step from `before` to `s`, paid by the subtask that was under way at `before`.
+/// The step from `before` to `s`, paid by the subtask that was under way at `before`; judged by
+/// Place once the target has been held, by Pick's failures (and no success) before.
 pub fn judge(config: &MonolithicConfig, before: &Distances, s: &EnvState, events: &StepEvents) -> Judgement {
-    let reward = match phase(config, s.delivering, before) {
-        Phase::ToObject | Phase::ToGoal => navigate::reward(&config.navigate, before, s, events),
-        Phase::Pick => pick::reward(&config.pick, before, s, events),
-        Phase::Place => place::reward(&config.place, before, s, events),
+    let navigation_reward = || {
+        let verdict = navigate::evaluate(&config.navigate, before, s, events);
+        navigate::reward(&config.navigate, before, s, events, &verdict)
     };
-    let failure = if s.delivering {
-        place::failure(&config.place, s, events).map(|f| f.failure())
+    if s.delivering {
+        let verdict = place::evaluate(&config.place, before, s, events);
+        let reward = match phase(config, true, before) {
+            Phase::Place => place::reward(&config.place, before, s, events, &verdict),
+            _ => navigation_reward(),
+        };
+        Judgement::of(reward, verdict)
     } else {
-        pick::failure(&config.pick, s, events).map(|f| f.failure())
-    };
-    Judgement { reward, success: s.delivering && place::success(&config.place, s), failure }
+        let verdict = pick::evaluate(&config.pick, before, s, events);
+        let reward = match phase(config, false, before) {
+            Phase::Pick => pick::reward(&config.pick, before, s, events, &verdict),
+            _ => navigation_reward(),
+        };
+        Judgement::of(reward, Verdict { success: false, failure: verdict.failure })
+    }
 }
 
 /// Where the goal moves once the target is held: its s* on its goal receptacle, with

@@ -12,7 +12,7 @@
 use serde::Deserialize;
 
 use super::state::{Distances, EnvState, StepEvents};
-use super::subtask::{Failure, FailureKind};
+use super::subtask::{Failure, FailureKind, Verdict};
 use nalgebra::Vector3;
 
 use crate::scene::{Apartment, ArticulationKind, Cell, DistanceField, NavGrid};
@@ -151,16 +151,25 @@ pub fn at_goal(config: &NavigateConfig, d: &Distances) -> bool {
     d.geodesic <= config.success_distance && d.angle <= config.success_angle
 }
 
-pub fn success(config: &NavigateConfig, s: &EnvState, events: &StepEvents) -> bool {
-    events.stopped && at_goal(config, &Distances::of(s))
+/// Why a navigation episode failed: only the stop action called away from the goal.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StoppedAway;
+
+impl From<StoppedAway> for Failure {
+    fn from(_: StoppedAway) -> Failure {
+        Failure { reason: "stopped away from the goal", kind: FailureKind::StoppedAway }
+    }
 }
 
-/// Stopping anywhere but the goal ends the skill unsuccessfully.
-pub fn failure(config: &NavigateConfig, s: &EnvState, events: &StepEvents) -> Option<Failure> {
-    (events.stopped && !success(config, s, events)).then_some(Failure { reason: "stopped away from the goal", kind: FailureKind::StoppedAway })
+/// Success (stop called at the goal) and failure (stop called anywhere else) after the step
+/// from `_before` to `s`.
+pub fn evaluate(config: &NavigateConfig, _before: &Distances, s: &EnvState, events: &StepEvents) -> Verdict<StoppedAway> {
+    let success = events.stopped && at_goal(config, &Distances::of(s));
+    Verdict { success, failure: (events.stopped && !success).then_some(StoppedAway) }
 }
 
-pub fn reward(config: &NavigateConfig, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+/// The reward of the step from `before` to `s`, whose `verdict` [`evaluate`] gave.
+pub fn reward(config: &NavigateConfig, before: &Distances, s: &EnvState, _events: &StepEvents, verdict: &Verdict<StoppedAway>) -> f64 {
     let now = Distances::of(s);
     // Off the grid's field (never, for a base the grid moves), count no progress.
     let progress = if now.geodesic.is_finite() && before.geodesic.is_finite() { before.geodesic - now.geodesic } else { 0.0 };
@@ -168,7 +177,7 @@ pub fn reward(config: &NavigateConfig, before: &Distances, s: &EnvState, events:
     if now.geodesic <= config.angle_radius && before.angle.is_finite() {
         r -= config.angle_coefficient * (now.angle - before.angle);
     }
-    if success(config, s, events) {
+    if verdict.success {
         r += config.success_bonus;
     }
     r -= s.force.penalty(config.collision_coefficient, config.max_collision_penalty);

@@ -10,7 +10,7 @@
 use serde::Deserialize;
 
 use super::grasp::Grip;
-use super::subtask::{Failure, FailureKind};
+use super::subtask::{Failure, FailureKind, Verdict};
 use super::state::{Distances, EnvState, StepEvents};
 
 /// The coefficients and thresholds of Pick, all config.
@@ -70,22 +70,26 @@ impl PickFailure {
         }
     }
 
-    pub fn failure(self) -> Failure {
-        let kind = match self {
+}
+
+impl From<PickFailure> for Failure {
+    fn from(failure: PickFailure) -> Failure {
+        let kind = match failure {
             PickFailure::TooMuchForce => FailureKind::Force,
             PickFailure::WrongObject => FailureKind::WrongObject,
             PickFailure::Slipped => FailureKind::Dropped,
         };
-        Failure { reason: self.name(), kind }
+        Failure { reason: failure.name(), kind }
     }
 }
 
-/// Holding the target with the end-effector back at rest.
-pub fn success(config: &PickConfig, s: &EnvState) -> bool {
-    s.holding_target() && s.ee_to_rest() <= config.rest_tolerance
+/// Success (holding the target with the end-effector back at rest) and failure after the step
+/// from `_before` to `s`.
+pub fn evaluate(config: &PickConfig, _before: &Distances, s: &EnvState, events: &StepEvents) -> Verdict<PickFailure> {
+    Verdict { success: s.holding_target() && s.ee_to_rest() <= config.rest_tolerance, failure: failure(config, s, events) }
 }
 
-pub fn failure(config: &PickConfig, s: &EnvState, events: &StepEvents) -> Option<PickFailure> {
+fn failure(config: &PickConfig, s: &EnvState, events: &StepEvents) -> Option<PickFailure> {
     if s.force.passed(config.max_accumulated_force) {
         Some(PickFailure::TooMuchForce)
     } else if events.picked.is_some_and(|g| g != Grip::Object(s.target)) {
@@ -97,8 +101,9 @@ pub fn failure(config: &PickConfig, s: &EnvState, events: &StepEvents) -> Option
     }
 }
 
-/// The reward of the step that led from `before` (distances at the previous step) to `s`.
-pub fn reward(config: &PickConfig, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+/// The reward of the step that led from `before` (distances at the previous step) to `s`, whose
+/// `verdict` [`evaluate`] gave.
+pub fn reward(config: &PickConfig, before: &Distances, s: &EnvState, events: &StepEvents, verdict: &Verdict<PickFailure>) -> f64 {
     let now = Distances::of(s);
     let holding = s.holding_target();
     let mut r = 0.0;
@@ -110,11 +115,11 @@ pub fn reward(config: &PickConfig, before: &Distances, s: &EnvState, events: &St
     if events.picked == Some(Grip::Object(s.target)) {
         r += config.pick_bonus;
     }
-    if success(config, s) {
+    if verdict.success {
         r += config.success_bonus;
     }
     r -= s.force.penalty(config.force_penalty, config.max_force_penalty);
-    match failure(config, s, events) {
+    match verdict.failure {
         Some(PickFailure::TooMuchForce) => r -= config.accumulated_force_penalty,
         Some(PickFailure::WrongObject) => r -= config.wrong_pick_penalty,
         Some(PickFailure::Slipped) => r -= config.slip_penalty,

@@ -7,7 +7,7 @@
 use serde::Deserialize;
 
 use super::grasp::Grip;
-use super::subtask::{Failure, FailureKind};
+use super::subtask::{Failure, FailureKind, Verdict};
 use super::state::{Distances, EnvState, StepEvents};
 
 #[derive(Debug, Clone, Deserialize)]
@@ -67,21 +67,26 @@ impl PlaceFailure {
         }
     }
 
-    pub fn failure(self) -> Failure {
-        let kind = match self {
+}
+
+impl From<PlaceFailure> for Failure {
+    fn from(failure: PlaceFailure) -> Failure {
+        let kind = match failure {
             PlaceFailure::TooMuchForce => FailureKind::Force,
             PlaceFailure::Dropped | PlaceFailure::Slipped => FailureKind::Dropped,
         };
-        Failure { reason: self.name(), kind }
+        Failure { reason: failure.name(), kind }
     }
 }
 
-/// The object within 15 cm of the goal, not held, and the end-effector back at rest.
-pub fn success(config: &PlaceConfig, s: &EnvState) -> bool {
-    s.grasp.held().is_none() && s.target_to_goal() <= config.place_tolerance && s.ee_to_rest() <= config.rest_tolerance
+/// Success (the object within 15 cm of the goal, not held, and the end-effector back at rest)
+/// and failure after the step from `_before` to `s`.
+pub fn evaluate(config: &PlaceConfig, _before: &Distances, s: &EnvState, events: &StepEvents) -> Verdict<PlaceFailure> {
+    let success = s.grasp.held().is_none() && s.target_to_goal() <= config.place_tolerance && s.ee_to_rest() <= config.rest_tolerance;
+    Verdict { success, failure: failure(config, s, events) }
 }
 
-pub fn failure(config: &PlaceConfig, s: &EnvState, events: &StepEvents) -> Option<PlaceFailure> {
+fn failure(config: &PlaceConfig, s: &EnvState, events: &StepEvents) -> Option<PlaceFailure> {
     if s.force.passed(config.max_accumulated_force) {
         Some(PlaceFailure::TooMuchForce)
     } else if events.released == Some(Grip::Object(s.target)) && s.target_to_goal() > config.place_tolerance {
@@ -93,7 +98,8 @@ pub fn failure(config: &PlaceConfig, s: &EnvState, events: &StepEvents) -> Optio
     }
 }
 
-pub fn reward(config: &PlaceConfig, before: &Distances, s: &EnvState, events: &StepEvents) -> f64 {
+/// The reward of the step from `before` to `s`, whose `verdict` [`evaluate`] gave.
+pub fn reward(config: &PlaceConfig, before: &Distances, s: &EnvState, events: &StepEvents, verdict: &Verdict<PlaceFailure>) -> f64 {
     let now = Distances::of(s);
     let mut r = 0.0;
     if s.holding_target() {
@@ -104,11 +110,11 @@ pub fn reward(config: &PlaceConfig, before: &Distances, s: &EnvState, events: &S
     if events.released == Some(Grip::Object(s.target)) && s.target_to_goal() <= config.place_tolerance {
         r += config.place_bonus;
     }
-    if success(config, s) {
+    if verdict.success {
         r += config.success_bonus;
     }
     r -= s.force.penalty(config.force_penalty, config.max_force_penalty);
-    match failure(config, s, events) {
+    match verdict.failure {
         Some(PlaceFailure::TooMuchForce) => r -= config.accumulated_force_penalty,
         Some(PlaceFailure::Dropped) => r -= config.drop_penalty,
         Some(PlaceFailure::Slipped) => r -= config.slip_penalty,

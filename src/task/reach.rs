@@ -7,8 +7,8 @@
 
 use serde::Deserialize;
 
-use super::state::{Distances, EnvState};
-use super::subtask::{Failure, FailureKind};
+use super::state::{Distances, EnvState, StepEvents};
+use super::subtask::{Failure, FailureKind, Verdict};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -39,22 +39,31 @@ impl Default for ReachConfig {
     }
 }
 
-pub fn success(config: &ReachConfig, s: &EnvState) -> bool {
-    s.ee_to_target() <= config.success_distance
+/// Why a Reach episode failed: only the accumulated collision force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TooMuchForce;
+
+impl From<TooMuchForce> for Failure {
+    fn from(_: TooMuchForce) -> Failure {
+        Failure { reason: "accumulated collision force", kind: FailureKind::Force }
+    }
 }
 
-pub fn failure(config: &ReachConfig, s: &EnvState) -> Option<Failure> {
-    s.force.passed(config.max_accumulated_force).then_some(Failure { reason: "accumulated collision force", kind: FailureKind::Force })
+/// Success (the end-effector within `success_distance` of the target) and failure after the
+/// step from `_before` to `s`.
+pub fn evaluate(config: &ReachConfig, _before: &Distances, s: &EnvState, _events: &StepEvents) -> Verdict<TooMuchForce> {
+    Verdict { success: s.ee_to_target() <= config.success_distance, failure: s.force.passed(config.max_accumulated_force).then_some(TooMuchForce) }
 }
 
-pub fn reward(config: &ReachConfig, before: &Distances, s: &EnvState) -> f64 {
+/// The reward of the step from `before` to `s`, whose `verdict` [`evaluate`] gave.
+pub fn reward(config: &ReachConfig, before: &Distances, s: &EnvState, _events: &StepEvents, verdict: &Verdict<TooMuchForce>) -> f64 {
     let now = Distances::of(s);
     let mut r = config.distance_to_object * (before.ee_to_target - now.ee_to_target);
-    if success(config, s) {
+    if verdict.success {
         r += config.success_bonus;
     }
     r -= s.force.penalty(config.force_penalty, config.max_force_penalty);
-    if failure(config, s).is_some() {
+    if verdict.failure.is_some() {
         r -= config.accumulated_force_penalty;
     }
     r - config.slack

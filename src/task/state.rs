@@ -181,6 +181,11 @@ impl EnvState {
         self.exempt_gripper = true;
     }
 
+    /// Whether contacts between the gripper and the work handle's furniture are exempt.
+    pub fn gripper_contacts_exempt(&self) -> bool {
+        self.exempt_gripper
+    }
+
     /// The work handle, if the skill has one.
     pub fn handle(&self) -> Option<&Handle> {
         self.grasp.handles.get(self.work_handle?)

@@ -1,16 +1,28 @@
 //! The subtasks an environment can pose, each a config with its four parts (initial state,
 //! reward, success, failure) in its own module; this enum only routes to them.
+//!
+//! How a subtask starts has two parts. [`StartRules`] say how its training starts are drawn
+//! beyond the env config's initial-state distribution (which end of the target, where targets
+//! rest, what it holds); [`SubtaskConfig::setup`] is what it sets on a state pointed at its
+//! target before its first step (its goal's field, the doors its grid counts, the fridge
+//! skills' gripper exemption), the one set-up that `RearrangeEnv::reset` and the chaining
+//! runner both apply.
 
+use std::collections::BTreeMap;
+
+use nalgebra::Vector3;
 use serde::Deserialize;
 
 use super::action::GripperMask;
 use super::articulated::{self, Articulated, ArticulatedConfig, ArticulatedParams};
-use super::monolithic::{self, MonolithicConfig};
+use super::monolithic::{self, Delivery, MonolithicConfig};
 use super::navigate::{self, NavigateConfig, Towards};
 use super::pick::{self, PickConfig};
 use super::place::{self, PlaceConfig};
 use super::reach::{self, ReachConfig};
 use super::state::{Distances, EnvState, StepEvents};
+use crate::episode::Target;
+use crate::scene::{Apartment, ArticulationKind, DistanceField};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -28,12 +40,106 @@ pub enum SubtaskConfig {
     Reach(ReachConfig),
 }
 
+/// Where a skill's targets rest (at the end it works: s0, or s* for Place).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetIn {
+    Drawer,
+    Fridge,
+    /// An open receptacle (table, counter, sofa…).
+    Open,
+}
+
+impl TargetIn {
+    pub fn of(apartment: &Apartment, receptacle: &str) -> TargetIn {
+        match apartment.container_of(receptacle).map(|c| c.shape.kind) {
+            Some(ArticulationKind::Drawer) => TargetIn::Drawer,
+            Some(ArticulationKind::Door) => TargetIn::Fridge,
+            None => TargetIn::Open,
+        }
+    }
+
+    pub fn describe(self) -> &'static str {
+        match self {
+            TargetIn::Drawer => "in a drawer",
+            TargetIn::Fridge => "in the fridge",
+            TargetIn::Open => "on an open receptacle",
+        }
+    }
+}
+
+/// How a subtask's training starts are drawn, beyond the env config's initial-state
+/// distribution: the "initial state" sentences of its appendix paragraph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct StartRules {
+    /// Which end of the target the skill works at: s0 (Pick, Open, Close, the monolithic
+    /// baseline), s* (Place), or either, drawn per start (navigation, as its config says).
+    pub towards: Towards,
+    /// Where its targets rest, where the env config does not say: the Open/Close skills' own
+    /// container; any, for the others.
+    pub target_in: Option<TargetIn>,
+    /// The door it moves stays out of the navigation grid: the base follows it as it swings.
+    pub moves_container: bool,
+    /// Starts with the target in the gripper when working at its s*: Place always; navigation
+    /// as its config says (in a chain it carries the target there).
+    pub holds_at_goal: bool,
+    /// The end-effector's start is perturbed (every skill but navigation, whose arm stays at
+    /// rest).
+    pub perturbs_end_effector: bool,
+}
+
+/// What a subtask sets on a state pointed at its target before its first step.
+#[derive(Debug, Clone)]
+pub struct Setup {
+    /// Navigation's geodesic field to the goal's region (the navigation skill and the
+    /// monolithic baseline; `None` for the others, or where no navigable cell qualifies).
+    pub goal_field: Option<DistanceField>,
+    /// The monolithic baseline's s*, which its goal moves to once the target is held.
+    pub delivery: Option<Delivery>,
+    /// The fridge skills' gripper works at the door: its contacts with the fridge are no
+    /// collisions.
+    pub exempt_gripper: bool,
+    /// Whether the subtask pays a navigation reward, and so needs the fields.
+    navigates: bool,
+}
+
+impl Setup {
+    /// Whether the subtask can start: every goal it navigates to has navigable cells.
+    pub fn reachable(&self) -> bool {
+        !self.navigates || (self.goal_field.is_some() && self.delivery.as_ref().is_none_or(|d| d.field.is_some()))
+    }
+
+    /// Sets the goal field and the exemption on `state`; returns the delivery, for the caller
+    /// that moves the goal on once the target is held.
+    pub fn apply(self, state: &mut EnvState) -> Option<Delivery> {
+        state.goal_field = self.goal_field;
+        if self.exempt_gripper {
+            state.exempt_gripper_contacts();
+        }
+        self.delivery
+    }
+}
+
+/// What the true state says of a subtask after a step, in its own failure type: each subtask
+/// module's `evaluate` computes it once, and its `reward` and the judgement read it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Verdict<F> {
+    pub success: bool,
+    pub failure: Option<F>,
+}
+
 /// What one step earned and whether it ended the subtask.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Judgement {
     pub reward: f64,
     pub success: bool,
     pub failure: Option<Failure>,
+}
+
+impl Judgement {
+    pub fn of<F: Into<Failure>>(reward: f64, verdict: Verdict<F>) -> Judgement {
+        Judgement { reward, success: verdict.success, failure: verdict.failure.map(Into::into) }
+    }
 }
 
 /// Why an episode failed: the subtask's own words, and the kind the training logs count.
@@ -119,25 +225,52 @@ impl SubtaskConfig {
         }
     }
 
-    /// Which end of the target the skill works at: its start s0 (Pick, Open, Close) or its
-    /// goal s* (Place); navigation says in its config (`Towards::Either`: the env draws); the
-    /// monolithic baseline starts at s0 and moves on to s* once the target is held.
-    pub fn towards(&self) -> Towards {
-        match self {
-            SubtaskConfig::Place(_) => Towards::Goal,
-            SubtaskConfig::Navigate(c) => c.towards,
-            _ => Towards::Start,
+    /// How its training starts are drawn (see [`StartRules`]).
+    pub fn start_rules(&self) -> StartRules {
+        let articulated = self.articulated().map(|(skill, _)| skill);
+        StartRules {
+            towards: match self {
+                SubtaskConfig::Place(_) => Towards::Goal,
+                SubtaskConfig::Navigate(c) => c.towards,
+                _ => Towards::Start,
+            },
+            target_in: articulated.map(|skill| if skill.is_fridge() { TargetIn::Fridge } else { TargetIn::Drawer }),
+            moves_container: articulated.is_some(),
+            holds_at_goal: match self {
+                SubtaskConfig::Place(_) => true,
+                SubtaskConfig::Navigate(c) => c.hold_towards_goal,
+                _ => false,
+            },
+            perturbs_end_effector: self.navigation().is_none(),
         }
     }
 
-    /// Whether the skill starts with the target in the gripper, given the end of the target it
-    /// works at: Place always; Navigate towards the target's goal s* as its config says (in a
-    /// chain it carries the target there).
-    pub fn starts_holding(&self, at_start: bool) -> bool {
-        match self {
-            SubtaskConfig::Place(_) => true,
-            SubtaskConfig::Navigate(c) => c.hold_towards_goal && !at_start,
-            _ => false,
+    /// Whether a drawn start is no start: navigation's, already at its goal.
+    pub fn starts_done(&self, d: &Distances) -> bool {
+        self.navigation().is_some_and(|nav| navigate::at_goal(nav, d))
+    }
+
+    /// The door joints the navigation grid is built with: `joints`, less the door of the
+    /// container `container_joint` where the subtask moves it.
+    pub fn grid_doors(&self, mut joints: BTreeMap<String, f64>, container_joint: Option<&str>) -> BTreeMap<String, f64> {
+        if let (true, Some(joint)) = (self.start_rules().moves_container, container_joint) {
+            joints.remove(joint);
+        }
+        joints
+    }
+
+    /// What the subtask sets on a state pointed at `target`, working at `goal` on `receptacle`
+    /// of `apartment` (its doors already as the grid should count them).
+    pub fn setup(&self, apartment: &Apartment, target: &Target, goal: Vector3<f64>, receptacle: &str) -> Setup {
+        let navigation = self.navigation_reward();
+        Setup {
+            goal_field: navigation.and_then(|nav| navigate::goal_field(nav, apartment, receptacle, goal)),
+            delivery: match self {
+                SubtaskConfig::Monolithic(mono) => Some(Delivery::of(&mono.navigate, apartment, target)),
+                _ => None,
+            },
+            exempt_gripper: self.articulated().is_some_and(|(skill, _)| skill.is_fridge()),
+            navigates: navigation.is_some(),
         }
     }
 
@@ -150,33 +283,31 @@ impl SubtaskConfig {
         }
     }
 
+    /// The step from `before` to `s`: its reward, and whether it ended the subtask.
     pub fn judge(&self, before: &Distances, s: &EnvState, events: &StepEvents) -> Judgement {
         match self {
-            SubtaskConfig::Pick(c) => Judgement {
-                reward: pick::reward(c, before, s, events),
-                success: pick::success(c, s),
-                failure: pick::failure(c, s, events).map(|f| f.failure()),
-            },
-            SubtaskConfig::Place(c) => Judgement {
-                reward: place::reward(c, before, s, events),
-                success: place::success(c, s),
-                failure: place::failure(c, s, events).map(|f| f.failure()),
-            },
-            SubtaskConfig::Navigate(c) => Judgement {
-                reward: navigate::reward(c, before, s, events),
-                success: navigate::success(c, s, events),
-                failure: navigate::failure(c, s, events),
-            },
+            SubtaskConfig::Pick(c) => {
+                let verdict = pick::evaluate(c, before, s, events);
+                Judgement::of(pick::reward(c, before, s, events, &verdict), verdict)
+            }
+            SubtaskConfig::Place(c) => {
+                let verdict = place::evaluate(c, before, s, events);
+                Judgement::of(place::reward(c, before, s, events, &verdict), verdict)
+            }
+            SubtaskConfig::Navigate(c) => {
+                let verdict = navigate::evaluate(c, before, s, events);
+                Judgement::of(navigate::reward(c, before, s, events, &verdict), verdict)
+            }
+            SubtaskConfig::Reach(c) => {
+                let verdict = reach::evaluate(c, before, s, events);
+                Judgement::of(reach::reward(c, before, s, events, &verdict), verdict)
+            }
             SubtaskConfig::Monolithic(c) => monolithic::judge(c, before, s, events),
-            SubtaskConfig::Reach(c) => Judgement { reward: reach::reward(c, before, s), success: reach::success(c, s), failure: reach::failure(c, s) },
             other => {
                 let (skill, config) = other.articulated().expect("the other subtasks are Open/Close");
                 let p = ArticulatedParams::of(skill, config);
-                Judgement {
-                    reward: articulated::reward(&p, before, s, events),
-                    success: articulated::success(&p, s),
-                    failure: articulated::failure(&p, before, s, events).map(|f| f.failure()),
-                }
+                let verdict = articulated::evaluate(&p, before, s, events);
+                Judgement::of(articulated::reward(&p, before, s, events, &verdict), verdict)
             }
         }
     }
