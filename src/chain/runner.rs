@@ -737,8 +737,7 @@ fn ended_by_rule(skill: Skill, seen: Seen) -> bool {
 /// [`ARM_RESET_STEPS`] in all (or what is left of the task's budget); returns the steps taken
 /// and what diverged, if the physics did (which ends the reset). The stiff arm sent to rest in
 /// one step swings through whatever a skill left it reaching into, and the contact forces of
-/// that swing made the physics diverge (10 of 25 cross-layout TidyHouse episodes of M3's
-/// trained skills, 2026-12-15).
+/// that swing can make the physics diverge.
 fn reset_arm(state: &mut EnvState, progress: &mut Progress, budget: usize, watch: &mut Watcher) -> Result<(usize, Option<String>), ChainError> {
     let data = &state.scene.data;
     let step: Vec<f64> = state.robot.rest_pose().iter().zip(state.robot.arm_targets(data)).map(|(rest, now)| (rest - now) / ARM_RESET_RAMP as f64).collect();

@@ -661,11 +661,10 @@ impl PickPlaceOracle {
     /// plan's aim where one is being followed; else over the object's centre, for a Pick kept
     /// off the other objects on the shelf where it can be, or else, where another object is
     /// what stands in the way, higher over the target ([`SHELF_ABOVE_HIGHER`]); else minding
-    /// only the fridge. Higher aims tried where nothing stands in the way, an aim found from one
-    /// base pose and lost from the next made the plan change back and forth; kept off the
-    /// objects or nothing, the Pick oracle lost starts where the hand had brushed past one (83%
-    /// of 100 starts) and the Place oracle more (70%, 75% with the higher aims; 85% without,
-    /// 2026-12-17): a Place's goal stands among them. A Place with no reach at its goal
+    /// only the fridge. Higher aims, where nothing stands in the way, are not tried: an aim found
+    /// from one base pose and lost from the next makes the plan change back and forth. Keeping
+    /// the arm off the objects (or off nothing) would lose the starts where the hand brushes past
+    /// one, Place's more than Pick's: a Place's goal stands among them. A Place with no reach at its goal
     /// releases nearer the front or the middle where `nearer` ([`Shelf::nearer_releases`]).
     fn plan_reach_in(&self, s: &EnvState, shelf: &Shelf, base: crate::robot::BasePose, object: Vector3<f64>, nearer: bool) -> Option<ReachPlan> {
         if let Some(plan) = self.planar() {

@@ -1,8 +1,8 @@
 //! Reaching into a fridge shelf with the arm in one vertical plane.
 //!
 //! Between a shelf and the shelf above it, an arm bent freely by the damped least squares met
-//! the upper shelf's front edge with its forearm: on 2026-12-15 every object more than 8 cm
-//! behind the shelf's middle was missed so. Here the three rolls are held at zero, which puts
+//! the upper shelf's front edge with its forearm, missing every object more than about 8 cm
+//! behind the shelf's middle. Here the three rolls are held at zero, which puts
 //! the Fetch's shoulder lift, elbow flex and wrist flex in the vertical plane that the shoulder
 //! pan turns to: a planar three-link arm. Its posture is solved in closed form for the
 //! end-effector at the aim with the hand pitched a chosen angle, and checked clear of the shelf
@@ -277,8 +277,8 @@ pub fn is_clear(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
 }
 
 /// [`is_clear`], with the wrist flex link's back end checked too where `wrist_back`: for a turn
-/// of the wrist alone, which raises it. (Checked in every posture, it cost the planner reaches
-/// that the arm had made clear: Place 84%, Pick 87%, 2026-12-17.)
+/// of the wrist alone, which raises it. (Checked in every posture, it would cost the planner
+/// reaches that the arm makes clear.)
 pub fn is_clear_with(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[f64; 7], wrist_back: bool) -> bool {
     depth_inside(arm, shelf, pose, posture, wrist_back).is_some()
 }
@@ -302,7 +302,7 @@ fn depth_inside(arm: &PlanarArm, shelf: &ShelfSpace, pose: BasePose, posture: &[
     // the end-effector, which stands on the shelf at the aim, kept its reach (its own shape, in
     // the orientation it keeps) off what is above and off the side walls; each part, across the
     // arm's plane and from its underside (the object's bottom) up, off the other objects
-    // (pressed against one, the gripper pushed it into the shelf with 1–9 kN on 2026-12-17).
+    // (pressed against one, the gripper pushes it into the shelf with kilonewtons).
     let wrist = WRIST_LENGTH / arm.links[2];
     let parts = [
         (0, LINK_CLEARANCE, UPPER_ARM_SIDES, 0.0, 1.0),

@@ -135,9 +135,8 @@ impl RobotModel {
 /// rad/s over 20 runs each of the Pick and Place oracles); only a knock is faster (under 10 in
 /// Close fridge's, up to 60 in the monolithic PrepareGroceries oracle's, the one place the
 /// limit was seen to act on an oracle). A policy that drives the arm into a wall keeps adding to
-/// its PD targets, and the stiff loops' contact forces then sped a joint up to thousands of
-/// rad/s in a few steps until the physics diverged (5 of 25 cross-layout TidyHouse episodes of
-/// M3's trained skills, 2026-12-15; none with this limit).
+/// its PD targets, and without a limit the stiff loops' contact forces speed a joint up to
+/// thousands of rad/s in a few steps until the physics diverges.
 pub const MAX_ARM_SPEED: f64 = 10.0;
 
 /// A robot bound to a compiled model: the ids and addresses that reading and driving it need.

@@ -144,7 +144,7 @@ impl Apartment {
             // per mjData and sizes its default stack from njmax²: 4000 rows cost 900 MB per
             // mjData, and zeroing it dominated episode generation. Measured with 25 objects at
             // rest: ~120 contacts, ~370 constraint rows, 137k stack numbers; the peaks over 6
-            // starts of every skill config, by its oracle and by random actions (2026-12-15): 180
+            // starts of every skill config, by its oracle and by random actions: 180
             // contacts, 548 rows, 138k stack numbers. These sizes leave 1.7–7× headroom (a step
             // that still runs out is an error, not a crash). Fewer rows would make resets cheaper
             // (njmax 700: 6.2 ms a reset instead of 8.1, `cargo bench --bench reset`), but 548
