@@ -187,6 +187,8 @@ fn a_method_loads_only_the_checkpoints_its_task_runs() {
     let episode = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap().remove(0);
     let text = run_episode(&episode, &methods[0], 0).err().unwrap().to_string();
     assert!(text.contains("the method has no skill for Open_dr(s0^1)"), "{text}");
+    let context = format!("episode {} (set_table), evaluation seed 0: ", episode.episode_id);
+    assert!(text.starts_with(&context), "an episode's error names the episode: {text}");
 }
 
 /// Each subtask starts the same way in its environment and in a chain: the runner's set-up of a

@@ -447,3 +447,19 @@ fn run_oracle_into_a_closed_pipe_ends_with_a_one_line_error() {
     assert!(!stderr.contains("panicked"), "{stderr}");
     assert!(stderr.trim_end().lines().last().is_some_and(|l| l.starts_with("error: ") && l.contains("Broken pipe")), "{stderr}");
 }
+
+/// A start whose scene MuJoCo cannot build names the episode and its file, not only MuJoCo's
+/// words: the episode files are where such an error is mended.
+#[test]
+fn a_scene_that_cannot_be_built_names_its_episode_and_file() {
+    let config = common::skill_config("pick_mobile");
+    let mut episode = m3::episode::read_episodes(&config.episodes).unwrap().remove(0);
+    for object in &mut episode.objects {
+        object.position[2] = f64::NAN;
+    }
+    let mut env = RearrangeEnv::with_episodes(config.clone(), vec![episode.clone()].into()).unwrap();
+    let error = env.reset(Some(0)).unwrap_err().to_string();
+    let expected = format!("episode {} of {}: ", episode.episode_id, config.episodes.display());
+    assert!(error.starts_with(&expected), "{error}");
+    assert!(error.len() > expected.len() + 10, "and what went wrong: {error}");
+}

@@ -83,6 +83,9 @@ pub enum ChainError {
     Journal { path: PathBuf, message: String },
     #[error("evaluation report {path}: {message}")]
     Report { path: PathBuf, message: String },
+    /// What stopped an episode's run, with the episode and the evaluation seed.
+    #[error("episode {episode} ({task}), evaluation seed {seed}: {source}")]
+    InEpisode { episode: usize, task: &'static str, seed: u64, source: Box<ChainError> },
 }
 
 /// The skill config each kind of plan step runs.
@@ -492,6 +495,11 @@ pub type Watcher<'a> = dyn FnMut(&mut EnvState) -> Result<(), ChainError> + 'a;
 
 /// `run_episode`, calling `watch` after every control step.
 pub fn run_episode_watched(episode: &Episode, method: &Method, seed: u64, watch: &mut Watcher) -> Result<EpisodeResult, ChainError> {
+    run_in_episode(episode, method, seed, watch)
+        .map_err(|e| ChainError::InEpisode { episode: episode.episode_id, task: episode.task.name(), seed, source: Box::new(e) })
+}
+
+fn run_in_episode(episode: &Episode, method: &Method, seed: u64, watch: &mut Watcher) -> Result<EpisodeResult, ChainError> {
     let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id)?;
     apartment.open_doors(&episode.articulations);
     let base = apartment.random_robot_start(seed ^ (episode.episode_id as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));

@@ -328,83 +328,13 @@ impl RearrangeEnv {
         if let Some(seed) = seed {
             self.rng = ChaCha8Rng::seed_from_u64(seed);
         }
-        let rules = self.config.subtask.start_rules();
         for _ in 0..START_TRIES {
             let episode = self.episodes[self.rng.random_range(0..self.episodes.len())].clone();
-            let at_start = match rules.towards {
-                Towards::Start => true,
-                Towards::Goal => false,
-                Towards::Either => self.rng.random_bool(0.5),
-            };
-            let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
-            let wanted = self.target_in();
-            let candidates: Vec<&crate::episode::Target> = episode
-                .targets
-                .iter()
-                .filter(|t| {
-                    let receptacle = if at_start { &t.start_receptacle } else { &t.goal_receptacle };
-                    wanted.is_none_or(|w| w == TargetIn::of(&apartment, receptacle))
-                })
-                .collect();
-            if candidates.is_empty() {
-                continue;
+            match self.try_start(&episode) {
+                Ok(Some(observation)) => return Ok(observation),
+                Ok(None) => {}
+                Err(e) => return Err(TaskError::InEpisode { episode: episode.episode_id, file: self.config.episodes.clone(), source: Box::new(e) }),
             }
-            let target = candidates[self.rng.random_range(0..candidates.len())];
-            let index = episode.object_index(&target.object).ok_or_else(|| {
-                TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
-            })?;
-            let (goal, receptacle) = if at_start {
-                (Vector3::from(target.start), target.start_receptacle.clone())
-            } else {
-                (Vector3::from(target.goal), target.goal_receptacle.clone())
-            };
-            // The container's joint as the skill starts it, and the grid with the doors open
-            // as they will stand.
-            let container = apartment.container_of(&receptacle).map(|c| c.shape.joint.clone());
-            let container_joint = match (self.config.container_joint, &container) {
-                (Some([lo, hi]), Some(_)) => Some(if hi > lo { self.rng.random_range(lo..hi) } else { lo }),
-                _ => None,
-            };
-            let mut joints = episode.articulations.clone();
-            if let (Some(q), Some(joint)) = (container_joint, &container) {
-                joints.insert(joint.clone(), q);
-            }
-            apartment.open_doors(&self.config.subtask.grid_doors(joints, container.as_deref()));
-            let setup = self.config.subtask.setup(&apartment, target, goal, &receptacle);
-            if !setup.reachable() {
-                continue;
-            }
-            let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { continue };
-            let mut state = EnvState::new(&episode, apartment, base, index, goal, &receptacle)?;
-            state.force = ForceMeter::new(self.config.force_rule);
-            let delivery = setup.apply(&mut state);
-            self.set_articulations(&mut state, &episode, container_joint)?;
-            if rules.perturbs_end_effector {
-                let noise = &self.config.start_noise;
-                let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
-                state.perturb_end_effector(offset)?;
-            }
-            if rules.holds_at_goal && !at_start {
-                let ee = state.robot.end_effector(state.data())?;
-                state.grasp.attach(index, &mut state.scene.data, &ee)?;
-            }
-            // A start must be collision-free: one still control step with no contact force.
-            state.control_step(&Action::still(), GripperMask::NoRelease)?;
-            if state.force.peak > 0.0 {
-                continue;
-            }
-            if self.config.subtask.starts_done(&Distances::of(&state)) {
-                continue;
-            }
-            state.force.restart();
-            state.steps = 0;
-            self.renderer = if self.config.observation.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None };
-            self.before = Distances::of(&state);
-            let observation = self.config.observation.observe(&mut state, self.renderer.as_mut())?;
-            self.state = Some(state);
-            self.delivery = delivery;
-            self.done = false;
-            return Ok(observation);
         }
         Err(TaskError::State(match self.target_in() {
             Some(wanted) => format!(
@@ -414,6 +344,86 @@ impl RearrangeEnv {
             ),
             None => format!("no collision-free start found in {START_TRIES} tries"),
         }))
+    }
+
+    /// One try at a start in `episode`: its observation, or `None` where the draw gives no start
+    /// (no target of the kind, no navigable goal or base cell, a collision, already at the goal).
+    fn try_start(&mut self, episode: &Episode) -> Result<Option<Observation>, TaskError> {
+        let rules = self.config.subtask.start_rules();
+        let at_start = match rules.towards {
+            Towards::Start => true,
+            Towards::Goal => false,
+            Towards::Either => self.rng.random_bool(0.5),
+        };
+        let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
+        let wanted = self.target_in();
+        let candidates: Vec<&crate::episode::Target> = episode
+            .targets
+            .iter()
+            .filter(|t| {
+                let receptacle = if at_start { &t.start_receptacle } else { &t.goal_receptacle };
+                wanted.is_none_or(|w| w == TargetIn::of(&apartment, receptacle))
+            })
+            .collect();
+        if candidates.is_empty() {
+            return Ok(None);
+        }
+        let target = candidates[self.rng.random_range(0..candidates.len())];
+        let index = episode.object_index(&target.object).ok_or_else(|| {
+            TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
+        })?;
+        let (goal, receptacle) = if at_start {
+            (Vector3::from(target.start), target.start_receptacle.clone())
+        } else {
+            (Vector3::from(target.goal), target.goal_receptacle.clone())
+        };
+        // The container's joint as the skill starts it, and the grid with the doors open
+        // as they will stand.
+        let container = apartment.container_of(&receptacle).map(|c| c.shape.joint.clone());
+        let container_joint = match (self.config.container_joint, &container) {
+            (Some([lo, hi]), Some(_)) => Some(if hi > lo { self.rng.random_range(lo..hi) } else { lo }),
+            _ => None,
+        };
+        let mut joints = episode.articulations.clone();
+        if let (Some(q), Some(joint)) = (container_joint, &container) {
+            joints.insert(joint.clone(), q);
+        }
+        apartment.open_doors(&self.config.subtask.grid_doors(joints, container.as_deref()));
+        let setup = self.config.subtask.setup(&apartment, target, goal, &receptacle);
+        if !setup.reachable() {
+            return Ok(None);
+        }
+        let Some(base) = self.sample_base(&apartment, &receptacle, goal)? else { return Ok(None) };
+        let mut state = EnvState::new(episode, apartment, base, index, goal, &receptacle)?;
+        state.force = ForceMeter::new(self.config.force_rule);
+        let delivery = setup.apply(&mut state);
+        self.set_articulations(&mut state, episode, container_joint)?;
+        if rules.perturbs_end_effector {
+            let noise = &self.config.start_noise;
+            let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
+            state.perturb_end_effector(offset)?;
+        }
+        if rules.holds_at_goal && !at_start {
+            let ee = state.robot.end_effector(state.data())?;
+            state.grasp.attach(index, &mut state.scene.data, &ee)?;
+        }
+        // A start must be collision-free: one still control step with no contact force.
+        state.control_step(&Action::still(), GripperMask::NoRelease)?;
+        if state.force.peak > 0.0 {
+            return Ok(None);
+        }
+        if self.config.subtask.starts_done(&Distances::of(&state)) {
+            return Ok(None);
+        }
+        state.force.restart();
+        state.steps = 0;
+        self.renderer = if self.config.observation.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None };
+        self.before = Distances::of(&state);
+        let observation = self.config.observation.observe(&mut state, self.renderer.as_mut())?;
+        self.state = Some(state);
+        self.delivery = delivery;
+        self.done = false;
+        Ok(Some(observation))
     }
 
     /// Applies one action. A malformed action is an error and changes nothing, so the

@@ -37,6 +37,9 @@ pub enum TaskError {
     State(String),
     #[error("the simulation diverged ({0}); reset the environment")]
     Diverged(String),
+    /// What went wrong starting an episode, with the episode it was drawn from.
+    #[error("episode {episode} of {}: {source}", file.display())]
+    InEpisode { episode: usize, file: std::path::PathBuf, source: Box<TaskError> },
     #[error(transparent)]
     Episode(#[from] crate::episode::EpisodeError),
     #[error(transparent)]
