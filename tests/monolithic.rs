@@ -6,7 +6,7 @@ mod common;
 
 use std::path::Path;
 
-use m3::chain::runner::MethodConfig;
+use m3::chain::MethodConfig;
 use m3::chain::{Method, run_episode};
 use m3::episode::{Task, read_episodes};
 use m3::task::monolithic::{MonolithicConfig, Phase, phase};

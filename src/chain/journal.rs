@@ -11,7 +11,7 @@
 //! mid-write leaves a torn last line: it is dropped (its episode runs again). Any other
 //! unreadable line is an error that names the file and line.
 //!
-//! [`Method::fingerprint`]: super::runner::Method::fingerprint
+//! [`Method::fingerprint`]: super::method::Method::fingerprint
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
@@ -19,7 +19,8 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::runner::{ChainError, EpisodeResult};
+use super::ChainError;
+use super::runner::EpisodeResult;
 use crate::episode::{Split, Task};
 
 /// One journaled episode run.

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 
 use super::journal::{Entry, Journal};
-use super::runner::{ChainError, Ending, EpisodeResult, Method, run_episode};
+use super::ChainError;
+use super::method::Method;
+use super::runner::{Ending, EpisodeResult, run_episode};
 use super::stages::stages;
 use crate::distributed::{DistributedError, Solo, Workers};
 use crate::episode::{Episode, Split, Task};

@@ -16,7 +16,8 @@ use serde::{Deserialize, Serialize};
 
 use super::journal::Journal;
 use super::report::{Report, evaluate_together};
-use super::runner::{ChainError, Method, MethodConfig};
+use super::ChainError;
+use super::method::{Method, MethodConfig};
 use crate::distributed::Workers;
 use crate::episode::{DEFAULT_SEED, Split, Task, load_or_generate, read_episodes, split_path};
 use crate::rl::checkpoint::Checkpoint;

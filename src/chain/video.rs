@@ -5,7 +5,7 @@ use std::path::Path;
 
 use image::{Rgb, RgbImage};
 
-use super::runner::ChainError;
+use super::ChainError;
 use crate::mujoco::Renderer;
 use crate::task::observation::MAX_DEPTH;
 use crate::task::state::EnvState;
