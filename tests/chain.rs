@@ -122,7 +122,7 @@ fn a_method_runs_a_trained_skill_from_its_checkpoint_and_refuses_a_mismatched_on
 
 #[test]
 fn evaluation_with_the_same_seeds_gives_identical_json_on_any_number_of_threads_and_each_seed_its_own_start() {
-    use m3::chain::report::evaluate;
+    use m3::chain::evaluate::evaluate;
     use m3::episode::Split;
     let methods = vec![Method::every_seed(Path::new("configs/methods/oracle.toml")).unwrap()];
     let episodes = read_episodes(Path::new("episodes/set_table/cross_configuration.jsonl.gz")).unwrap();

@@ -8,7 +8,8 @@
 use std::path::{Path, PathBuf};
 
 use m3::chain::journal::Journal;
-use m3::chain::report::{Report, evaluate_together};
+use m3::chain::evaluate::evaluate_together;
+use m3::chain::report::Report;
 use m3::chain::Method;
 use m3::distributed::Solo;
 use m3::episode::{Split, Task, read_episodes};

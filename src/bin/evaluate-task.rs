@@ -10,7 +10,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 use m3::chain::journal::Journal;
-use m3::chain::report::evaluate_together;
+use m3::chain::evaluate::evaluate_together;
 use m3::chain::runner::run_episode_watched;
 use m3::chain::video::Recorder;
 use m3::chain::Method;

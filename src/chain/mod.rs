@@ -5,6 +5,7 @@
 //! journal that lets a long evaluation resume, and the study that trains and evaluates every
 //! method.
 
+pub mod evaluate;
 pub mod journal;
 pub mod method;
 pub mod plan;

@@ -15,7 +15,8 @@ use std::time::Instant;
 use serde::{Deserialize, Serialize};
 
 use super::journal::Journal;
-use super::report::{Report, evaluate_together};
+use super::evaluate::evaluate_together;
+use super::report::Report;
 use super::ChainError;
 use super::method::{Method, MethodConfig};
 use crate::distributed::Workers;
