@@ -265,6 +265,141 @@ pub fn train(options: &TrainOptions, report: impl FnMut(&UpdateReport)) -> Resul
     train_together(options, &Solo, report)
 }
 
+/// Where a run starts: afresh, or where its checkpoint left it.
+struct Start {
+    adam: Adam,
+    rng: ChaCha8Rng,
+    env_steps: u64,
+    updates: u64,
+    /// The training time of the invocations before this one.
+    seconds_before: f64,
+    reward_moments: Option<RunningMoments>,
+}
+
+impl Start {
+    /// A new run's optimizer and generator (this worker's stream), or, with `options.resume`,
+    /// the checkpoint's, after checking that it is this run's (skill, spaces, network sizes,
+    /// reward moments) and restoring `policy` from it.
+    fn of(options: &TrainOptions, policy: &mut ActorCritic, spaces: &Spaces, rank: u64) -> Result<Start, RlError> {
+        let config = &options.train;
+        if !options.resume {
+            let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
+            rng.set_stream(rank);
+            let reward_moments = config.ppo.normalize_rewards.then(|| RunningMoments::new(1));
+            return Ok(Start { adam: Adam::new(&policy.params)?, rng, env_steps: 0, updates: 0, seconds_before: 0.0, reward_moments });
+        }
+        let path = checkpoint_path(&options.out);
+        let checkpoint = Checkpoint::load(&path)?;
+        checkpoint.check_skill(&options.skill_path, "resume it with that config, or start over with --overwrite")?;
+        checkpoint.check_spaces(spaces)?;
+        if checkpoint.metadata.policy != config.policy {
+            return Err(RlError::Checkpoint { path, message: "was trained with other network sizes than this config's".into() });
+        }
+        checkpoint.restore_policy(policy)?;
+        let reward_moments = match (config.ppo.normalize_rewards, &checkpoint.metadata.reward_moments) {
+            (false, _) => None,
+            (true, Some(moments)) if moments.is_valid() && moments.dim() == 1 => Some(moments.clone()),
+            (true, _) => return Err(RlError::Checkpoint { path, message: "holds no valid reward moments, and this config normalises the rewards".into() }),
+        };
+        let progress = &checkpoint.metadata.progress;
+        let mut rng = progress.restore_rng().map_err(|message| RlError::Checkpoint { path: path.clone(), message })?;
+        // The leader's generator was saved; the others take the streams after it.
+        rng.set_stream(rng.get_stream() + rank);
+        let adam = checkpoint.restore_adam(policy)?;
+        Ok(Start { adam, rng, env_steps: progress.env_steps, updates: progress.updates, seconds_before: progress.seconds, reward_moments })
+    }
+}
+
+/// The episodes that ended during one rollout: how many, their returns, successes and lengths
+/// summed, and how they ended.
+#[derive(Default)]
+struct Finished {
+    episodes: usize,
+    returns: f64,
+    successes: usize,
+    lengths: usize,
+    endings: Endings,
+}
+
+/// What runs from update to update: the environments and the policy's acting state, the
+/// episodes under way, and the reward scaling.
+struct Rollouts {
+    shape: RolloutShape,
+    vector: VectorEnv,
+    observations: Vec<crate::task::Observation>,
+    acting: Acting,
+    reward_scale: Option<RewardScale>,
+    rollout: Rollout,
+    /// Each environment's episode so far: its return and its length.
+    returns: Vec<f64>,
+    lengths: Vec<usize>,
+}
+
+impl Rollouts {
+    /// Collects one rollout into `self.rollout` with `policy` (sampling from `rng`): up to
+    /// `shape.steps` steps of every environment, cut short once `quorum` of the other workers
+    /// have finished theirs and at least `min_steps` are in. Returns the steps per environment
+    /// and the episodes that ended.
+    fn collect(&mut self, policy: &ActorCritic, rng: &mut ChaCha8Rng, workers: &dyn Workers, quorum: f64, min_steps: usize) -> Result<(usize, Finished), RlError> {
+        let shape = self.shape;
+        self.rollout.clear();
+        self.rollout.shape = shape;
+        self.rollout.initial_hidden = self.acting.hidden.clone();
+        let mut finished = Finished::default();
+        let mut collected = 0;
+        while collected < shape.steps {
+            if workers.count() > 1 && collected >= min_steps && workers.others_done() as f64 >= quorum {
+                break;
+            }
+            collected += 1;
+            let inputs = self.acting.inputs(&self.observations);
+            let decision = self.acting.decide(policy, &inputs, Some(rng))?;
+            self.rollout.record(&inputs, &decision);
+            let steps = self.vector.step(&decision.actions)?;
+            let truncated: Vec<usize> = (0..shape.envs).filter(|&i| steps[i].result.truncated).collect();
+            let mut bootstrap = vec![0.0f32; shape.envs];
+            if !truncated.is_empty() {
+                let finals: Vec<_> = truncated.iter().map(|&i| steps[i].final_observation.as_ref().expect("an ended episode hands over its last observation")).collect();
+                for (&i, v) in truncated.iter().zip(self.acting.values(policy, &finals, &truncated)?) {
+                    bootstrap[i] = v;
+                }
+            }
+            self.observations.clear();
+            for (i, step) in steps.into_iter().enumerate() {
+                let result = step.result;
+                self.rollout.rewards.push(result.reward as f32);
+                self.rollout.bootstrap_values.push(bootstrap[i]);
+                self.returns[i] += result.reward;
+                self.lengths[i] += 1;
+                let end = if result.terminated {
+                    StepEnd::Terminated
+                } else if result.truncated {
+                    StepEnd::Truncated
+                } else {
+                    StepEnd::Running
+                };
+                self.rollout.ends.push(end);
+                if end != StepEnd::Running {
+                    finished.episodes += 1;
+                    finished.returns += self.returns[i];
+                    finished.successes += usize::from(result.info.success);
+                    finished.lengths += self.lengths[i];
+                    finished.endings.count(&result.info, end == StepEnd::Truncated);
+                    self.returns[i] = 0.0;
+                    self.lengths[i] = 0;
+                    self.acting.episode_ended(i);
+                }
+                self.observations.push(result.observation);
+            }
+        }
+        self.rollout.shape.steps = collected;
+        let rows: Vec<usize> = (0..shape.envs).collect();
+        let refs: Vec<_> = self.observations.iter().collect();
+        self.rollout.last_values = self.acting.values(policy, &refs, &rows)?;
+        Ok((collected, finished))
+    }
+}
+
 /// Trains to `options.train.total_steps` (over all workers) as one of `workers`, which all call
 /// this with the same options; `report` is called after every update with the steps, episodes
 /// and returns of all workers.
@@ -290,42 +425,26 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
     };
     let _lock = if workers.is_leader() { Some(RunLock::claim(&options.out, claim, &RUN_FILES)?) } else { None };
 
-    let (mut adam, mut rng, mut env_steps, mut updates, seconds_before, reward_moments) = if options.resume {
-        let checkpoint = Checkpoint::load(&path)?;
-        checkpoint.check_skill(&options.skill_path, "resume it with that config, or start over with --overwrite")?;
-        checkpoint.check_spaces(&spaces)?;
-        if checkpoint.metadata.policy != config.policy {
-            return Err(RlError::Checkpoint { path: path.clone(), message: "was trained with other network sizes than this config's".into() });
-        }
-        checkpoint.restore_policy(&mut policy)?;
-        let reward_moments = match (config.ppo.normalize_rewards, &checkpoint.metadata.reward_moments) {
-            (false, _) => None,
-            (true, Some(moments)) if moments.is_valid() && moments.dim() == 1 => Some(moments.clone()),
-            (true, _) => return Err(RlError::Checkpoint { path: path.clone(), message: "holds no valid reward moments, and this config normalises the rewards".into() }),
-        };
-        let progress = &checkpoint.metadata.progress;
-        let mut rng = progress.restore_rng().map_err(|message| RlError::Checkpoint { path: path.clone(), message })?;
-        // The leader's generator was saved; the others take the streams after it.
-        rng.set_stream(rng.get_stream() + rank);
-        (checkpoint.restore_adam(&policy)?, rng, progress.env_steps, progress.updates, progress.seconds, reward_moments)
-    } else {
-        let mut rng = ChaCha8Rng::seed_from_u64(options.seed);
-        rng.set_stream(rank);
-        (Adam::new(&policy.params)?, rng, 0, 0, 0.0, config.ppo.normalize_rewards.then(|| RunningMoments::new(1)))
-    };
+    let Start { mut adam, mut rng, mut env_steps, mut updates, seconds_before, reward_moments } = Start::of(options, &mut policy, &spaces, rank)?;
     same_parameters(&policy, workers, updates)?;
 
     let shape = RolloutShape::of(&policy, config.ppo.steps, config.ppo.num_envs);
     // A resumed run's environments start new episodes from a seed stream of their own.
     let env_seed = options.seed.wrapping_add(updates.wrapping_mul(RESUME_SEED_STRIDE)).wrapping_add(rank.wrapping_mul(WORKER_SEED_STRIDE));
     let mut vector = VectorEnv::new(&env, shape.envs, options.threads, env_seed)?;
-    let mut observations = vector.reset()?;
+    let observations = vector.reset()?;
     // Only now, with the episodes read and every environment started, is the log touched.
     let mut log = if workers.is_leader() { Some(TrainingLog::open(&options.out, options.resume.then_some(env_steps))?) } else { None };
-    let mut acting = Acting::new(&policy, shape.envs);
-    let mut reward_scale = reward_moments.map(|moments| RewardScale::new(moments, shape.envs, f64::from(config.ppo.gamma)));
-    let mut rollout = Rollout::new(shape);
-    let (mut returns, mut lengths) = (vec![0.0f64; shape.envs], vec![0usize; shape.envs]);
+    let mut rollouts = Rollouts {
+        shape,
+        vector,
+        observations,
+        acting: Acting::new(&policy, shape.envs),
+        reward_scale: reward_moments.map(|moments| RewardScale::new(moments, shape.envs, f64::from(config.ppo.gamma))),
+        rollout: Rollout::new(shape),
+        returns: vec![0.0; shape.envs],
+        lengths: vec![0; shape.envs],
+    };
     let started = Instant::now();
     let steps_at_start = env_steps;
     // The run's training time so far, over every invocation.
@@ -354,79 +473,28 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
     let quorum = config.distributed.sync_fraction * workers.count() as f64;
     let min_steps = ((config.distributed.min_rollout_fraction * shape.steps as f64).ceil() as usize).max(1);
     while env_steps < config.total_steps && updates < last_update {
+        // The rollout, and the wait for the other workers' (or their preemption).
         let update_started = Instant::now();
-        rollout.clear();
-        rollout.shape = shape;
-        rollout.initial_hidden = acting.hidden.clone();
-        let (mut finished, mut finished_return, mut finished_success, mut finished_length) = (0usize, 0.0f64, 0usize, 0usize);
-        let mut endings = Endings::default();
-        let mut collected = 0;
-        while collected < shape.steps {
-            if workers.count() > 1 && collected >= min_steps && workers.others_done() as f64 >= quorum {
-                break;
-            }
-            collected += 1;
-            let inputs = acting.inputs(&observations);
-            let decision = acting.decide(&policy, &inputs, Some(&mut rng))?;
-            rollout.record(&inputs, &decision);
-            let steps = vector.step(&decision.actions)?;
-            let truncated: Vec<usize> = (0..shape.envs).filter(|&i| steps[i].result.truncated).collect();
-            let mut bootstrap = vec![0.0f32; shape.envs];
-            if !truncated.is_empty() {
-                let finals: Vec<_> = truncated.iter().map(|&i| steps[i].final_observation.as_ref().expect("an ended episode hands over its last observation")).collect();
-                for (&i, v) in truncated.iter().zip(acting.values(&policy, &finals, &truncated)?) {
-                    bootstrap[i] = v;
-                }
-            }
-            observations.clear();
-            for (i, step) in steps.into_iter().enumerate() {
-                let result = step.result;
-                rollout.rewards.push(result.reward as f32);
-                rollout.bootstrap_values.push(bootstrap[i]);
-                returns[i] += result.reward;
-                lengths[i] += 1;
-                let end = if result.terminated {
-                    StepEnd::Terminated
-                } else if result.truncated {
-                    StepEnd::Truncated
-                } else {
-                    StepEnd::Running
-                };
-                rollout.ends.push(end);
-                if end != StepEnd::Running {
-                    finished += 1;
-                    finished_return += returns[i];
-                    finished_success += usize::from(result.info.success);
-                    finished_length += lengths[i];
-                    endings.count(&result.info, end == StepEnd::Truncated);
-                    returns[i] = 0.0;
-                    lengths[i] = 0;
-                    acting.episode_ended(i);
-                }
-                observations.push(result.observation);
-            }
-        }
-        rollout.shape.steps = collected;
-        let rows: Vec<usize> = (0..shape.envs).collect();
-        let refs: Vec<_> = observations.iter().collect();
-        rollout.last_values = acting.values(&policy, &refs, &rows)?;
+        let (collected, mut finished) = rollouts.collect(&policy, &mut rng, workers, quorum, min_steps)?;
         workers.announce_rollout_done();
         let rollout_seconds = update_started.elapsed().as_secs_f64();
         workers.end_round();
         let wait_seconds = update_started.elapsed().as_secs_f64() - rollout_seconds;
         // Steps, episodes and returns over all workers.
-        let mut totals = [(collected * shape.envs) as f64, finished as f64, finished_return, finished_success as f64, finished_length as f64];
+        let mut totals = [(collected * shape.envs) as f64, finished.episodes as f64, finished.returns, finished.successes as f64, finished.lengths as f64];
         workers.sum_f64(&mut totals);
-        let [steps, finished, finished_return, finished_success, finished_length] = totals;
-        workers.sum_f64(&mut endings.0);
+        let [steps, episodes, episode_returns, successes, episode_lengths] = totals;
+        workers.sum_f64(&mut finished.endings.0);
 
+        // The update.
         let learning_rate = config.ppo.learning_rate_at(env_steps as f64 / config.total_steps.max(1) as f64);
         let learn_started = Instant::now();
-        if let Some(scale) = &mut reward_scale {
+        let rollout = &mut rollouts.rollout;
+        if let Some(scale) = &mut rollouts.reward_scale {
             let ended: Vec<bool> = rollout.ends.iter().map(|&e| e != StepEnd::Running).collect();
             scale.scale(&mut rollout.rewards, &ended, workers);
         }
-        let stats = ppo::update(&config.ppo, &policy, &mut adam, &rollout, learning_rate, &mut rng, workers)?;
+        let stats = ppo::update(&config.ppo, &policy, &mut adam, rollout, learning_rate, &mut rng, workers)?;
         // The rollout was learned from with the statistics it was acted with; the next one
         // sees them with it folded in.
         if let Some(moments) = &mut policy.state_moments {
@@ -444,41 +512,42 @@ pub fn train_together(options: &TrainOptions, workers: &dyn Workers, mut report:
         updates += 1;
         let run_ends = env_steps >= config.total_steps;
 
+        // The bookkeeping: a held-out evaluation now and then, the log, the checkpoint.
         let evaluation = if workers.is_leader() && config.evaluation.every > 0 && updates % config.evaluation.every == 0 && !run_ends {
             Some(held_out.evaluate(&policy, config.evaluation.episodes)?)
         } else {
             None
         };
         let seconds = update_started.elapsed().as_secs_f64();
-        let per = |x: f64| if finished > 0.0 { x / finished } else { f64::NAN };
+        let per = |x: f64| if episodes > 0.0 { x / episodes } else { f64::NAN };
         let update_report = UpdateReport {
             env_steps,
             total_steps: config.total_steps.max(env_steps),
             update: updates,
             steps_per_second: steps / seconds,
-            episodes: finished as usize,
-            mean_return: per(finished_return),
-            success_rate: per(finished_success),
+            episodes: episodes as usize,
+            mean_return: per(episode_returns),
+            success_rate: per(successes),
             eval_success_rate: evaluation.as_ref().map(|e| e.success_rate),
             stats,
             rollout_seconds,
             wait_seconds,
             learn_seconds,
             rollout_steps: collected,
-            endings: endings.fractions(finished),
+            endings: finished.endings.fractions(episodes),
         };
         if let Some(log) = &mut log {
-            log.write(&log_row(&update_report, trained_for(), learning_rate, per(finished_length)))?;
+            log.write(&log_row(&update_report, trained_for(), learning_rate, per(episode_lengths)))?;
         }
         report(&update_report);
         if updates % config.checkpoint_every.max(1) == 0 || updates == last_update || run_ends {
             same_parameters(&policy, workers, updates)?;
             if workers.is_leader() {
-                save(&policy, &adam, reward_scale.as_ref(), &rng, env_steps, updates)?;
+                save(&policy, &adam, rollouts.reward_scale.as_ref(), &rng, env_steps, updates)?;
             }
         }
     }
-    drop(vector);
+    drop(rollouts);
 
     let parameter_checksums = same_parameters(&policy, workers, updates)?;
     // A run stopped early is evaluated when it finishes.
