@@ -3,6 +3,8 @@
 //! container it works in (the paper's subscripts fr and dr), as data.
 
 use crate::episode::Task;
+/// The container a step works in, if any (the scene's vocabulary).
+pub use crate::scene::Container;
 
 /// The skills a plan chains.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -25,13 +27,6 @@ pub enum End {
     Goal,
 }
 
-/// The container a step works in, if any.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Container {
-    Fridge,
-    Drawer,
-}
 
 /// One step of a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -6,7 +6,7 @@
 use nalgebra::Vector3;
 
 use crate::episode::{Episode, Task};
-use crate::scene::{Apartment, ArticulationKind};
+use crate::scene::{Apartment, Container};
 use crate::task::grasp::Grip;
 use crate::task::state::EnvState;
 
@@ -128,7 +128,7 @@ impl Progress {
                 .ok_or_else(|| StageError::NoObject { episode: episode.episode_id, object: t.object.clone() })?;
             Ok((index, Vector3::from(t.goal), &t.start_receptacle))
         };
-        let container = |target: usize, stage: &str, kind: ArticulationKind| -> Result<usize, StageError> {
+        let container = |target: usize, stage: &str, kind: Container| -> Result<usize, StageError> {
             let (_, _, receptacle) = object(target, stage)?;
             apartment
                 .container_index(receptacle)
@@ -137,7 +137,7 @@ impl Progress {
                     episode: episode.episode_id,
                     stage: stage.to_string(),
                     target,
-                    wanted: if kind == ArticulationKind::Drawer { "drawer" } else { "fridge" },
+                    wanted: if kind == Container::Drawer { "drawer" } else { "fridge" },
                     receptacle: receptacle.to_string(),
                 })
         };
@@ -155,10 +155,10 @@ impl Progress {
                                 let (index, goal, _) = object(i, &s.name)?;
                                 Check::At(index, goal)
                             }
-                            Predicate::OpenedDrawer(i) => Check::JointAtLeast(container(i, &s.name, ArticulationKind::Drawer)?, DRAWER_OPEN),
-                            Predicate::ClosedDrawer(i) => Check::JointAtMost(container(i, &s.name, ArticulationKind::Drawer)?, DRAWER_CLOSED),
-                            Predicate::OpenedFridge(i) => Check::JointAtLeast(container(i, &s.name, ArticulationKind::Door)?, FRIDGE_OPEN),
-                            Predicate::ClosedFridge(i) => Check::JointAtMost(container(i, &s.name, ArticulationKind::Door)?, FRIDGE_CLOSED),
+                            Predicate::OpenedDrawer(i) => Check::JointAtLeast(container(i, &s.name, Container::Drawer)?, DRAWER_OPEN),
+                            Predicate::ClosedDrawer(i) => Check::JointAtMost(container(i, &s.name, Container::Drawer)?, DRAWER_CLOSED),
+                            Predicate::OpenedFridge(i) => Check::JointAtLeast(container(i, &s.name, Container::Fridge)?, FRIDGE_OPEN),
+                            Predicate::ClosedFridge(i) => Check::JointAtMost(container(i, &s.name, Container::Fridge)?, FRIDGE_CLOSED),
                         })
                     })
                     .collect::<Result<Vec<_>, StageError>>()?;

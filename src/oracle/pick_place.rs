@@ -29,7 +29,7 @@ use super::{TURN_PER_STEP, DRIVE_PER_STEP, EDGE_SPACING, KEEP_CLEAR, MAX_STALLS,
 use crate::task::action::ACTION_DIM;
 use crate::task::state::EnvState;
 use crate::robot::base::wrap_angle;
-use crate::scene::{Articulation, ArticulationKind, Cell, DistanceField, FRIDGE_FRONT, FurnitureKind, NavGrid};
+use crate::scene::{Articulation, Container, Cell, DistanceField, FRIDGE_FRONT, FurnitureKind, NavGrid};
 
 /// Where the base should stand, from the object (m, in the plane): this close, or where the
 /// grid lets it come closest and up to a quarter metre beyond.
@@ -137,7 +137,7 @@ struct Shelf {
 
 impl Shelf {
     fn of(s: &EnvState) -> Option<Shelf> {
-        work_container(s, ArticulationKind::Door).map(|door| Shelf { frame: door.furniture_frame })
+        work_container(s, Container::Fridge).map(|door| Shelf { frame: door.furniture_frame })
     }
 
     /// The fridge's outward direction (level, world frame).
@@ -588,7 +588,7 @@ impl PickPlaceOracle {
     /// the object: [`DRAWER_OUT`] out of the counter (the grasp reaches 0.15 m). Zero elsewhere
     /// (beside an object in the open, the hand could come closer to another one than to it).
     fn out_of_drawer(&self, s: &EnvState) -> Vector3<f64> {
-        let Some(drawer) = work_container(s, ArticulationKind::Drawer).filter(|_| self.task == OracleTask::Pick) else { return Vector3::zeros() };
+        let Some(drawer) = work_container(s, Container::Drawer).filter(|_| self.task == OracleTask::Pick) else { return Vector3::zeros() };
         let out = drawer.handle_frame.rotation * Vector3::x();
         let beyond_top = (s.target_position() - drawer.handle_frame.translation.vector).dot(&out) - TOP_EDGE;
         if beyond_top < NEAR_TOP { out * DRAWER_OUT } else { Vector3::zeros() }
@@ -810,7 +810,7 @@ impl PickPlaceOracle {
             // In front of the furniture; at an open drawer, across from it too (beside it, the
             // arm would reach in over its side wall).
             let preferred: Vec<Cell> = near.iter().copied().filter(in_front_of_work(s)).collect();
-            let across: Vec<Cell> = match (&self.planning, work_container(s, ArticulationKind::Drawer)) {
+            let across: Vec<Cell> = match (&self.planning, work_container(s, Container::Drawer)) {
                 (Some(_), Some(drawer)) => preferred.iter().copied().filter(|c| across_from(drawer, grid.center(*c))).collect(),
                 _ => Vec::new(),
             };
@@ -894,7 +894,7 @@ fn joints_now(s: &EnvState) -> [f64; 7] {
 /// the way of the torso and shoulder, which stand out [`SHOULDER_REACH`] from the base's middle.
 /// `None` elsewhere (plan on the environment's, which holds open doors).
 fn planning_grid(s: &EnvState) -> Option<NavGrid> {
-    let drawer = work_container(s, ArticulationKind::Drawer)?;
+    let drawer = work_container(s, Container::Drawer)?;
     let mut footprint = drawer.footprint(s.work_joint()?);
     // The grid keeps the base's middle its radius off an obstacle.
     footprint.half = footprint.half.map(|h| (h - (crate::scene::navgrid::ROBOT_RADIUS - SHOULDER_REACH)).max(0.0));
@@ -902,7 +902,7 @@ fn planning_grid(s: &EnvState) -> Option<NavGrid> {
 }
 
 /// The container (of kind `kind`) of the receptacle the skill works at.
-fn work_container(s: &EnvState, kind: ArticulationKind) -> Option<&Articulation> {
+fn work_container(s: &EnvState, kind: Container) -> Option<&Articulation> {
     s.apartment.container_of(&s.work_receptacle).filter(|c| c.shape.kind == kind)
 }
 

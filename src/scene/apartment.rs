@@ -197,8 +197,8 @@ impl Articulation {
     /// a drawer that stands out of its furniture.
     pub fn footprint(&self, q: f64) -> Rect {
         match self.shape.kind {
-            super::ArticulationKind::Drawer => drawer_footprint(self, q),
-            super::ArticulationKind::Door => door_footprint(self, q),
+            super::Container::Drawer => drawer_footprint(self, q),
+            super::Container::Fridge => door_footprint(self, q),
         }
     }
 
@@ -206,8 +206,8 @@ impl Articulation {
     /// (closed), a door's furniture.
     pub fn region_frame(&self) -> Isometry3<f64> {
         match self.shape.kind {
-            super::ArticulationKind::Drawer => self.handle_frame,
-            super::ArticulationKind::Door => self.furniture_frame,
+            super::Container::Drawer => self.handle_frame,
+            super::Container::Fridge => self.furniture_frame,
         }
     }
 }
@@ -404,7 +404,7 @@ impl Apartment {
         let doors: Vec<Rect> = self
             .articulations
             .iter()
-            .filter(|a| a.shape.kind == super::ArticulationKind::Door)
+            .filter(|a| a.shape.kind == super::Container::Fridge)
             .filter_map(|a| Some((a, *joints.get(&a.shape.joint)?)))
             .filter(|&(_, q)| q > DOOR_CLOSED)
             .map(|(a, q)| a.footprint(q))
@@ -553,7 +553,7 @@ mod tests {
         let mut copied = Apartment::new(2, 7).unwrap();
         assert_eq!(format!("{copied:?}"), format!("{built:?}"));
         let closed = copied.grid.navigable_cells().count();
-        let door = built.articulations.iter().find(|a| a.shape.kind == super::super::ArticulationKind::Door).unwrap();
+        let door = built.articulations.iter().find(|a| a.shape.kind == super::super::Container::Fridge).unwrap();
         copied.open_doors(&BTreeMap::from([(door.shape.joint.clone(), 1.5)]));
         assert!(copied.grid.navigable_cells().count() < closed, "the open door takes cells");
         copied.open_doors(&BTreeMap::new());
@@ -563,7 +563,7 @@ mod tests {
     #[test]
     fn an_open_drawer_stands_out_of_its_counter_and_a_planning_grid_keeps_clear_of_it() {
         let apartment = Apartment::new(0, 0).unwrap();
-        let drawer = apartment.articulations.iter().find(|a| a.shape.kind == super::super::ArticulationKind::Drawer).unwrap();
+        let drawer = apartment.articulations.iter().find(|a| a.shape.kind == super::super::Container::Drawer).unwrap();
         let (out, q) = (drawer.handle_frame.rotation * Vector3::x(), 0.45);
         let handle = drawer.handle_frame.translation.vector;
         let footprint = drawer.footprint(q);

@@ -87,19 +87,21 @@ impl ReceptacleShape {
     }
 }
 
-/// Which kind of articulation: a sliding drawer or a hinged door.
+/// Which container an articulation opens: a drawer (it slides) or the fridge (its door hinges).
+/// The one vocabulary of containers: the plans' steps, the skills' starts, the oracles and the
+/// stages all speak it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum ArticulationKind {
+pub enum Container {
     Drawer,
-    Door,
+    Fridge,
 }
 
 /// A drawer or door: its joint, and the site on its handle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ArticulationShape {
     pub name: String,
-    pub kind: ArticulationKind,
+    pub kind: Container,
     pub joint: String,
     pub handle_site: String,
     /// The handle site in the furniture's frame, closed.
@@ -262,7 +264,7 @@ impl FurnitureKind {
                     .inside(&drawer_name));
                     articulations.push(ArticulationShape {
                         name: drawer_name.clone(),
-                        kind: ArticulationKind::Drawer,
+                        kind: Container::Drawer,
                         joint: drawer_name.clone(),
                         handle_site: format!("{drawer_name}_handle"),
                         handle_offset: Vector3::new(0.33, y, 0.775),
@@ -344,7 +346,7 @@ impl FurnitureKind {
                 .inside("fridge_door"));
                 articulations.push(ArticulationShape {
                     name: "fridge_door".into(),
-                    kind: ArticulationKind::Door,
+                    kind: Container::Fridge,
                     joint: "fridge_door".into(),
                     handle_site: "fridge_handle".into(),
                     handle_offset: Vector3::new(0.375 + 0.07, 0.4 - 0.735, 1.0),

@@ -10,7 +10,7 @@ mod top_down;
 pub use apartment::{
     Apartment, Articulation, MACRO_LAYOUTS, MICRO_VARIATIONS, Placement, Receptacle,
 };
-pub use furniture::{ArticulationKind, FRIDGE_FRONT, FurnitureKind};
+pub use furniture::{Container, FRIDGE_FRONT, FurnitureKind};
 pub use navgrid::{Cell, DistanceField, NavGrid, Rect};
 pub use top_down::top_down_map;
 

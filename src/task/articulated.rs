@@ -16,6 +16,8 @@
 
 use serde::Deserialize;
 
+use crate::scene::Container;
+
 use super::force::ForceRule;
 use super::grasp::Grip;
 use super::subtask::{Failure, FailureKind, Verdict};
@@ -40,8 +42,16 @@ impl Articulated {
         }
     }
 
+    /// The container the skill opens or closes.
+    pub fn container(self) -> Container {
+        match self {
+            Articulated::OpenDrawer | Articulated::CloseDrawer => Container::Drawer,
+            Articulated::OpenFridge | Articulated::CloseFridge => Container::Fridge,
+        }
+    }
+
     pub fn is_fridge(self) -> bool {
-        matches!(self, Articulated::OpenFridge | Articulated::CloseFridge)
+        self.container() == Container::Fridge
     }
 
     pub fn opens(self) -> bool {

@@ -15,7 +15,7 @@ use super::state::{Distances, EnvState, StepEvents};
 use super::subtask::{Failure, FailureKind, Verdict};
 use nalgebra::Vector3;
 
-use crate::scene::{Apartment, ArticulationKind, Cell, DistanceField, NavGrid};
+use crate::scene::{Apartment, Container, Cell, DistanceField, NavGrid};
 
 /// Which navigation goal.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -108,8 +108,8 @@ pub fn region_cells(apartment: &Apartment, receptacle: &str, target: [f64; 2], r
         return grid.cells_within(target[0], target[1], (x - target[0]).hypot(y - target[1]) + REGION_SLACK);
     };
     let [min, max] = match container.shape.kind {
-        ArticulationKind::Door => FRIDGE_REGION,
-        ArticulationKind::Drawer => DRAWER_REGION,
+        Container::Fridge => FRIDGE_REGION,
+        Container::Drawer => DRAWER_REGION,
     };
     grid.cells_in_box(&container.region_frame(), min, max)
 }

@@ -22,7 +22,7 @@ use super::place::{self, PlaceConfig};
 use super::reach::{self, ReachConfig};
 use super::state::{Distances, EnvState, StepEvents};
 use crate::episode::Target;
-use crate::scene::{Apartment, ArticulationKind, DistanceField};
+use crate::scene::{Apartment, Container, DistanceField};
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
@@ -40,29 +40,44 @@ pub enum SubtaskConfig {
     Reach(ReachConfig),
 }
 
-/// Where a skill's targets rest (at the end it works: s0, or s* for Place).
+/// Where a skill's targets rest (at the end it works: s0, or s* for Place): in a container, or
+/// on an open receptacle. Configs write `"drawer"`, `"fridge"` or `"open"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(from = "TargetInName")]
 pub enum TargetIn {
-    Drawer,
-    Fridge,
+    In(Container),
     /// An open receptacle (table, counter, sofa…).
     Open,
 }
 
+/// How a config names a [`TargetIn`].
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TargetInName {
+    Drawer,
+    Fridge,
+    Open,
+}
+
+impl From<TargetInName> for TargetIn {
+    fn from(name: TargetInName) -> TargetIn {
+        match name {
+            TargetInName::Drawer => TargetIn::In(Container::Drawer),
+            TargetInName::Fridge => TargetIn::In(Container::Fridge),
+            TargetInName::Open => TargetIn::Open,
+        }
+    }
+}
+
 impl TargetIn {
     pub fn of(apartment: &Apartment, receptacle: &str) -> TargetIn {
-        match apartment.container_of(receptacle).map(|c| c.shape.kind) {
-            Some(ArticulationKind::Drawer) => TargetIn::Drawer,
-            Some(ArticulationKind::Door) => TargetIn::Fridge,
-            None => TargetIn::Open,
-        }
+        apartment.container_of(receptacle).map_or(TargetIn::Open, |c| TargetIn::In(c.shape.kind))
     }
 
     pub fn describe(self) -> &'static str {
         match self {
-            TargetIn::Drawer => "in a drawer",
-            TargetIn::Fridge => "in the fridge",
+            TargetIn::In(Container::Drawer) => "in a drawer",
+            TargetIn::In(Container::Fridge) => "in the fridge",
             TargetIn::Open => "on an open receptacle",
         }
     }
@@ -234,7 +249,7 @@ impl SubtaskConfig {
                 SubtaskConfig::Navigate(c) => c.towards,
                 _ => Towards::Start,
             },
-            target_in: articulated.map(|skill| if skill.is_fridge() { TargetIn::Fridge } else { TargetIn::Drawer }),
+            target_in: articulated.map(|skill| TargetIn::In(skill.container())),
             moves_container: articulated.is_some(),
             holds_at_goal: match self {
                 SubtaskConfig::Place(_) => true,
