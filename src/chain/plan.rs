@@ -17,15 +17,8 @@ pub enum Skill {
     Close,
 }
 
-/// Which end of a target a step works at.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum End {
-    /// s0, where the object starts.
-    Start,
-    /// s*, its goal.
-    Goal,
-}
+/// Which end of a target a step works at (the task's vocabulary).
+pub use crate::task::subtask::End;
 
 
 /// One step of a plan.

@@ -24,7 +24,7 @@ use nalgebra::Vector3;
 
 use super::ChainError;
 use super::method::{Driver, Method};
-use super::plan::{End, Skill, plan};
+use super::plan::{Skill, plan};
 use super::stages::Progress;
 use crate::episode::{Episode, Target, Task};
 use crate::mujoco::Renderer;
@@ -217,10 +217,7 @@ fn run_plan(episode: &Episode, method: &Method, run: &mut EpisodeRun, watch: &mu
         let config = &skill.config;
         let target = &episode.targets[step.target];
         let object = object_index(episode, &target.object)?;
-        let (goal, receptacle) = match step.end {
-            End::Start => (Vector3::from(target.start), target.start_receptacle.as_str()),
-            End::Goal => (Vector3::from(target.goal), target.goal_receptacle.as_str()),
-        };
+        let (goal, receptacle) = step.end.of(target);
         set_up_skill(&mut run.state, config, object, target, goal, receptacle);
         if !run.run(label, skill.driver(), config, Rule::Step(step.skill), step.skill == Skill::Place, watch)? {
             break;

@@ -16,7 +16,7 @@ use super::monolithic::Delivery;
 use super::navigate::Towards;
 use super::observation::{Observation, ObservationConfig, ObservationSpace};
 use super::state::{Distances, EnvState};
-use super::subtask::{Failure, FailureKind, SubtaskConfig, TargetIn};
+use super::subtask::{End, Failure, FailureKind, SubtaskConfig, TargetIn};
 use super::TaskError;
 use crate::episode::{Episode, read_episodes};
 use crate::mujoco::Renderer;
@@ -350,20 +350,17 @@ impl RearrangeEnv {
     /// (no target of the kind, no navigable goal or base cell, a collision, already at the goal).
     fn try_start(&mut self, episode: &Episode) -> Result<Option<Observation>, TaskError> {
         let rules = self.config.subtask.start_rules();
-        let at_start = match rules.towards {
-            Towards::Start => true,
-            Towards::Goal => false,
-            Towards::Either => self.rng.random_bool(0.5),
+        let end = match rules.towards {
+            Towards::To(end) => end,
+            Towards::Either if self.rng.random_bool(0.5) => End::Start,
+            Towards::Either => End::Goal,
         };
         let mut apartment = Apartment::new(episode.scene.macro_id, episode.scene.micro_id).map_err(crate::episode::EpisodeError::from)?;
         let wanted = self.target_in();
         let candidates: Vec<&crate::episode::Target> = episode
             .targets
             .iter()
-            .filter(|t| {
-                let receptacle = if at_start { &t.start_receptacle } else { &t.goal_receptacle };
-                wanted.is_none_or(|w| w == TargetIn::of(&apartment, receptacle))
-            })
+            .filter(|t| wanted.is_none_or(|w| w == TargetIn::of(&apartment, end.of(t).1)))
             .collect();
         if candidates.is_empty() {
             return Ok(None);
@@ -372,11 +369,8 @@ impl RearrangeEnv {
         let index = episode.object_index(&target.object).ok_or_else(|| {
             TaskError::State(format!("episode {} has no object {}", episode.episode_id, target.object))
         })?;
-        let (goal, receptacle) = if at_start {
-            (Vector3::from(target.start), target.start_receptacle.clone())
-        } else {
-            (Vector3::from(target.goal), target.goal_receptacle.clone())
-        };
+        let (goal, receptacle) = end.of(target);
+        let receptacle = receptacle.to_string();
         // The container's joint as the skill starts it, and the grid with the doors open
         // as they will stand.
         let container = apartment.container_of(&receptacle).map(|c| c.shape.joint.clone());
@@ -403,7 +397,7 @@ impl RearrangeEnv {
             let offset = Vector3::from_fn(|_, _| clipped_normal(&mut self.rng, noise.end_effector_sigma, noise.end_effector_clip));
             state.perturb_end_effector(offset)?;
         }
-        if rules.holds_at_goal && !at_start {
+        if rules.holds_at_goal && end == End::Goal {
             let ee = state.robot.end_effector(state.data())?;
             state.grasp.attach(index, &mut state.scene.data, &ee)?;
         }

@@ -12,7 +12,7 @@
 use serde::Deserialize;
 
 use super::state::{Distances, EnvState, StepEvents};
-use super::subtask::{Failure, FailureKind, Verdict};
+use super::subtask::{End, Failure, FailureKind, Verdict};
 use nalgebra::Vector3;
 
 use crate::scene::{Apartment, Container, Cell, DistanceField, NavGrid};
@@ -25,16 +25,32 @@ pub enum GoalKind {
     Region,
 }
 
-/// Which end of a target the skill navigates to.
+/// Which end of a target the skill works at: one (for navigation: s0 before Pick or Open, s*
+/// before Place), or either, drawn per episode. Configs write `"start"`, `"goal"` or `"either"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
+#[serde(from = "TowardsName")]
 pub enum Towards {
-    /// The object's start s0 (before Pick, Open).
-    Start,
-    /// Its goal s* (before Place).
-    Goal,
-    /// Either, drawn per episode.
+    To(End),
     Either,
+}
+
+/// How a config names a [`Towards`].
+#[derive(Deserialize)]
+#[serde(rename_all = "snake_case")]
+enum TowardsName {
+    Start,
+    Goal,
+    Either,
+}
+
+impl From<TowardsName> for Towards {
+    fn from(name: TowardsName) -> Towards {
+        match name {
+            TowardsName::Start => Towards::To(End::Start),
+            TowardsName::Goal => Towards::To(End::Goal),
+            TowardsName::Either => Towards::Either,
+        }
+    }
 }
 
 /// Navigate's goal, coefficients and thresholds. The defaults are the region goal's; the

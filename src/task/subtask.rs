@@ -40,6 +40,26 @@ pub enum SubtaskConfig {
     Reach(ReachConfig),
 }
 
+/// Which end of a target a skill works at.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum End {
+    /// s0, where the object starts.
+    Start,
+    /// s*, its goal.
+    Goal,
+}
+
+impl End {
+    /// Where `target` rests at this end, and on which receptacle.
+    pub fn of(self, target: &Target) -> (Vector3<f64>, &str) {
+        match self {
+            End::Start => (Vector3::from(target.start), &target.start_receptacle),
+            End::Goal => (Vector3::from(target.goal), &target.goal_receptacle),
+        }
+    }
+}
+
 /// Where a skill's targets rest (at the end it works: s0, or s* for Place): in a container, or
 /// on an open receptacle. Configs write `"drawer"`, `"fridge"` or `"open"`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
@@ -245,9 +265,9 @@ impl SubtaskConfig {
         let articulated = self.articulated().map(|(skill, _)| skill);
         StartRules {
             towards: match self {
-                SubtaskConfig::Place(_) => Towards::Goal,
+                SubtaskConfig::Place(_) => Towards::To(End::Goal),
                 SubtaskConfig::Navigate(c) => c.towards,
-                _ => Towards::Start,
+                _ => Towards::To(End::Start),
             },
             target_in: articulated.map(|skill| TargetIn::In(skill.container())),
             moves_container: articulated.is_some(),
