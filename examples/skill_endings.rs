@@ -1,0 +1,70 @@
+//! How a trained skill's episodes end, one line per episode, for reading what a recipe has
+//! still to fix: the ending (success, the failure's words, the time limit), the steps, the
+//! return, and where the robot stood at the end: its geodesic distance to the goal (navigation's
+//! region or point) and its angle to the target, the hand's distance to the target and to rest.
+//!
+//! ```sh
+//! cargo run --release --example skill_endings -- configs/skills/navigate_region.toml checkpoints/recipe/baseline/navigate_region/seed0/checkpoint.safetensors 50
+//! ```
+//!
+//! The policy acts with its most likely action on the skill config's own episodes, from seeds
+//! 0, 1, …: the starts of `run-oracle` with the same seeds, not the held-out evaluation's.
+
+use std::path::Path;
+use std::process::ExitCode;
+
+use m3::rl::act::Acting;
+use m3::rl::checkpoint::{Checkpoint, Spaces};
+use m3::rl::network::ActorCritic;
+use m3::task::state::Distances;
+use m3::task::{EnvConfig, RearrangeEnv};
+
+fn run() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let (Some(config), Some(checkpoint)) = (args.get(1), args.get(2)) else {
+        return Err("usage: skill_endings SKILL_CONFIG CHECKPOINT [EPISODES]".into());
+    };
+    let episodes: u64 = args.get(3).map_or(Ok(20), |n| n.parse())?;
+    let mut skill = EnvConfig::from_file(Path::new(config))?;
+    let checkpoint = Checkpoint::load(Path::new(checkpoint))?;
+    skill.observation = checkpoint.metadata.train.observation_for(&skill.observation);
+    let space = skill.observation.space();
+    checkpoint.check_spaces(&Spaces::of(&space, skill.action_space()))?;
+    let mut policy = ActorCritic::new(&checkpoint.metadata.policy, &space, skill.action_space(), 0)?;
+    checkpoint.restore_policy(&mut policy)?;
+    let mut env = RearrangeEnv::new(skill)?;
+    println!("seed,ending,steps,return,geodesic_m,angle_rad,ee_to_target_m,ee_to_rest_m");
+    let mut successes = 0;
+    for seed in 0..episodes {
+        let mut observation = env.reset(Some(seed))?;
+        let mut acting = Acting::new(&policy, 1);
+        let mut total = 0.0;
+        let result = loop {
+            let inputs = acting.inputs(std::slice::from_ref(&observation));
+            let action = acting.decide(&policy, &inputs, None)?.actions.remove(0);
+            let result = env.step(&action)?;
+            total += result.reward;
+            if result.terminated || result.truncated {
+                break result;
+            }
+            observation = result.observation;
+        };
+        let s = env.state().expect("an episode ran");
+        let d = Distances::of(s);
+        let ending = if result.info.success { "success" } else { result.info.failure.unwrap_or("time limit") };
+        successes += usize::from(result.info.success);
+        println!("{seed},{ending},{},{total:.3},{:.3},{:.3},{:.3},{:.3}", s.steps, d.geodesic, d.angle, d.ee_to_target, d.ee_to_rest);
+    }
+    eprintln!("{successes} of {episodes} succeeded");
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    match run() {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("skill_endings: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
