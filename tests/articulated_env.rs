@@ -235,13 +235,15 @@ fn every_skill_config_loads_and_builds_its_environment() {
 fn a_region_start_without_its_box_or_container_is_a_clear_error() {
     let mut config = skill_config("open_drawer_mobile");
     config.start_region = None;
-    let text = RearrangeEnv::new(config).unwrap().reset(Some(0)).unwrap_err().to_string();
+    let text = RearrangeEnv::new(config).err().unwrap().to_string();
     assert_eq!(text, "environment: initial_state = \"region\" needs start_region");
     // Pick on open receptacles with a region start: there is no container to put the box in.
     let mut config = skill_config("pick_mobile");
     config.initial_state = m3::task::InitialState::Region;
     config.start_region = Some([[0.3, -0.6], [1.5, 0.6]]);
     let text = RearrangeEnv::new(config).unwrap().reset(Some(0)).unwrap_err().to_string();
-    assert!(text.starts_with("environment: a region start needs a container, and receptacle "), "{text}");
+    // The episode drawn names the receptacle, and the error names the episode.
+    assert!(text.starts_with("episode ") && text.contains(" of episodes/tidy_house/cross_configuration.jsonl.gz: "), "{text}");
+    assert!(text.contains(": environment: a region start needs a container, and receptacle "), "{text}");
     assert!(text.ends_with(" has none"), "{text}");
 }

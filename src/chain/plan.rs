@@ -20,7 +20,6 @@ pub enum Skill {
 /// Which end of a target a step works at (the task's vocabulary).
 pub use crate::task::subtask::End;
 
-
 /// One step of a plan.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct PlanStep {

@@ -157,6 +157,9 @@ impl EnvConfig {
         if observation.depth_size == 0 {
             return Err("observation.depth_size must be at least 1, not 0".into());
         }
+        if self.initial_state == InitialState::Region && self.start_region.is_none() {
+            return Err("initial_state = \"region\" needs start_region".into());
+        }
         Ok(())
     }
 }
@@ -218,6 +221,8 @@ impl RearrangeEnv {
     /// An environment drawing from `episodes` (read from `config.episodes` by the caller, who
     /// shares them among many environments).
     pub fn with_episodes(config: EnvConfig, episodes: Arc<[Episode]>) -> Result<RearrangeEnv, TaskError> {
+        // A config made in code, not read by `EnvConfig::from_file`, is checked here.
+        config.check().map_err(TaskError::State)?;
         if episodes.is_empty() {
             return Err(TaskError::State(format!("{} holds no episodes", config.episodes.display())));
         }
