@@ -14,8 +14,7 @@ use std::path::Path;
 use std::process::ExitCode;
 
 use m3::rl::act::Acting;
-use m3::rl::checkpoint::{Checkpoint, Spaces};
-use m3::rl::network::ActorCritic;
+use m3::rl::checkpoint::load_policy;
 use m3::task::state::Distances;
 use m3::task::{EnvConfig, RearrangeEnv};
 
@@ -26,12 +25,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let episodes: u64 = args.get(3).map_or(Ok(20), |n| n.parse())?;
     let mut skill = EnvConfig::from_file(Path::new(config))?;
-    let checkpoint = Checkpoint::load(Path::new(checkpoint))?;
-    skill.observation = checkpoint.metadata.train.observation_for(&skill.observation);
-    let space = skill.observation.space();
-    checkpoint.check_spaces(&Spaces::of(&space, skill.action_space()))?;
-    let mut policy = ActorCritic::new(&checkpoint.metadata.policy, &space, skill.action_space(), 0)?;
-    checkpoint.restore_policy(&mut policy)?;
+    let (policy, observation) = load_policy(Path::new(checkpoint), Path::new(config), &skill, false, "pass the skill config it was trained for")?;
+    skill.observation = observation;
     let mut env = RearrangeEnv::new(skill)?;
     println!("seed,ending,steps,return,geodesic_m,angle_rad,ee_to_target_m,ee_to_rest_m");
     let mut successes = 0;

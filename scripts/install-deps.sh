@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # Installs what building and testing m3 needs on Debian 12, as root: MuJoCo 2.2 (headers and
 # library), libclang for bindgen, Mesa's OSMesa and EGL for headless rendering, a C compiler,
-# Open MPI (for the `mpi` feature: DD-PPO and sharded evaluation); and a Rust toolchain through
-# rustup where cargo is missing. Installs only what is missing.
+# Open MPI (for the `mpi` feature: DD-PPO and sharded evaluation), Python with venv (the Python
+# package, python/); and a Rust toolchain through rustup where cargo is missing. Installs only what is missing.
 set -euo pipefail
 
 packages=(
@@ -15,6 +15,7 @@ packages=(
   build-essential     # cc for the C guard around MuJoCo's error handler
   libopenmpi-dev      # the mpi feature: Open MPI's headers and library
   openmpi-bin         # mpirun
+  python3-venv        # python3 -m venv: the Python package's environment (docs/python.md)
   pkg-config
   ca-certificates
   curl

@@ -45,6 +45,15 @@ fn a_restarted_vector_repeats_a_new_ones_episodes() {
 }
 
 #[test]
+fn a_vector_restarted_with_a_seed_repeats_a_new_one_of_that_seed() {
+    let mut vector = VectorEnv::new(&config(4), 3, 2, 5).unwrap();
+    let first = vector.restart_with_seed(9).unwrap();
+    assert_eq!(trace(&mut vector, first), run(2), "the episodes of a new vector of seed 9");
+    let first = vector.restart().unwrap();
+    assert_eq!(trace(&mut vector, first), run(2), "a restart keeps the seed a restart_with_seed gave");
+}
+
+#[test]
 fn results_do_not_depend_on_the_number_of_threads_and_episodes_reset_themselves() {
     let one = run(1);
     let two = run(2);

@@ -10,6 +10,14 @@ fn fetch() -> RobotModel {
     RobotModel::fetch().expect("the Fetch loads")
 }
 
+#[test]
+fn the_fetch_compiled_into_the_library_is_the_one_in_the_repository() {
+    let compiled = RobotDescription::fetch().unwrap();
+    let read = RobotDescription::load(std::path::Path::new("configs/robots/fetch.toml")).unwrap();
+    assert_eq!(format!("{:?}", compiled.spec), format!("{:?}", read.spec));
+    assert_eq!(format!("{:?}", compiled.urdf), format!("{:?}", read.urdf));
+}
+
 fn compiled(apartment: &Apartment, robot: &RobotModel) -> (Arc<Model>, Data, Robot) {
     let xml = apartment
         .mjcf(Some((robot, apartment.default_robot_start())), Vec::new())

@@ -13,7 +13,7 @@ use crate::mujoco::Renderer;
 use crate::oracle::Oracle;
 use crate::rl::RlError;
 use crate::rl::act::Acting;
-use crate::rl::checkpoint::{Checkpoint, Spaces};
+use crate::rl::checkpoint::load_policy;
 use crate::rl::network::ActorCritic;
 use crate::task::EnvConfig;
 use crate::task::observation::ObservationConfig;
@@ -324,17 +324,9 @@ impl Method {
 
 /// Loads the policy of `path` for `skill` (the config at `skill_path`), refusing one trained
 /// for another skill config (unless `other_skills`) or for other observations or actions than
-/// the skill's (as its training config turned them) before anything runs.
+/// the skill's before anything runs.
 fn load_skill(path: &Path, skill_path: &Path, skill: &EnvConfig, other_skills: bool) -> Result<LearnedSkill, RlError> {
-    let checkpoint = Checkpoint::load(path)?;
-    if !other_skills {
-        checkpoint.check_skill(skill_path, "allow_other_skills = true in the method config chains it anyway")?;
-    }
-    let observation = checkpoint.metadata.train.observation_for(&skill.observation);
-    let space = observation.space();
-    checkpoint.check_spaces(&Spaces::of(&space, skill.action_space()))?;
-    let mut policy = ActorCritic::new(&checkpoint.metadata.policy, &space, skill.action_space(), 0)?;
-    checkpoint.restore_policy(&mut policy)?;
+    let (policy, observation) = load_policy(path, skill_path, skill, other_skills, "allow_other_skills = true in the method config chains it anyway")?;
     Ok(LearnedSkill { policy, observation })
 }
 

@@ -16,7 +16,8 @@ use super::adam::Adam;
 use super::config::TrainConfig;
 use super::network::{ActorCritic, PolicyConfig};
 use super::normalize::RunningMoments;
-use crate::task::{ActionSpace, ObservationSpace};
+use crate::task::observation::ObservationConfig;
+use crate::task::{ActionSpace, EnvConfig, ObservationSpace};
 
 const FORMAT: u32 = 1;
 const METADATA_KEY: &str = "m3";
@@ -242,4 +243,21 @@ impl Checkpoint {
             .collect::<Result<Vec<_>, RlError>>()?;
         Ok(Adam { moments, steps: self.metadata.progress.adam_steps })
     }
+}
+
+/// The policy of the checkpoint at `path`, ready to act in `skill`'s environment (the config
+/// at `skill_path`), with the observations its training gave it: refused where it was trained
+/// for another skill config (unless `other_skills`; `remedy` says how to ask for that) or for
+/// other observations or actions than the skill's, as its training config turns them.
+pub fn load_policy(path: &Path, skill_path: &Path, skill: &EnvConfig, other_skills: bool, remedy: &str) -> Result<(ActorCritic, ObservationConfig), RlError> {
+    let checkpoint = Checkpoint::load(path)?;
+    if !other_skills {
+        checkpoint.check_skill(skill_path, remedy)?;
+    }
+    let observation = checkpoint.metadata.train.observation_for(&skill.observation);
+    let space = observation.space();
+    checkpoint.check_spaces(&Spaces::of(&space, skill.action_space()))?;
+    let mut policy = ActorCritic::new(&checkpoint.metadata.policy, &space, skill.action_space(), 0)?;
+    checkpoint.restore_policy(&mut policy)?;
+    Ok((policy, observation))
 }

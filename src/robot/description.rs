@@ -84,17 +84,31 @@ impl RobotSpec {
             path: path.to_path_buf(),
             message: e.to_string(),
         })?;
-        toml::from_str(&text).map_err(|e| RobotError::Spec {
+        RobotSpec::parse(&text, path)
+    }
+
+    /// A spec's text, `path` naming it in errors.
+    fn parse(text: &str, path: &Path) -> Result<RobotSpec, RobotError> {
+        toml::from_str(text).map_err(|e| RobotError::Spec {
             path: path.to_path_buf(),
             message: e.message().to_string(),
         })
     }
 }
 
+/// The Fetch's spec and URDF, compiled into the library so that it builds the robot from any
+/// directory (the Python package, a program run outside the repository).
+const FETCH_SPEC_PATH: &str = "configs/robots/fetch.toml";
+const FETCH_SPEC: &str = include_str!("../../configs/robots/fetch.toml");
+const FETCH_URDF: &str = include_str!("../../robots/fetch/fetch.urdf");
+
 impl RobotDescription {
-    /// The Fetch, as configured in `configs/robots/fetch.toml`.
+    /// The Fetch, as configured in `configs/robots/fetch.toml` when the library was built.
     pub fn fetch() -> Result<RobotDescription, RobotError> {
-        Self::load(Path::new("configs/robots/fetch.toml"))
+        let spec_path = Path::new(FETCH_SPEC_PATH);
+        let spec = RobotSpec::parse(FETCH_SPEC, spec_path)?;
+        let urdf_path = spec.urdf.clone();
+        RobotDescription::assemble(spec, FETCH_URDF, &urdf_path)
     }
 
     /// Reads a spec file and the URDF it names, and checks that every name the spec uses exists.
@@ -112,8 +126,13 @@ impl RobotDescription {
             path: urdf_path.clone(),
             message: e.to_string(),
         })?;
-        let urdf = urdf_rs::read_from_string(&text).map_err(|e| RobotError::Urdf {
-            path: urdf_path.clone(),
+        RobotDescription::assemble(spec, &text, &urdf_path)
+    }
+
+    /// The spec with its URDF's text (`urdf_path` naming it in errors), checked.
+    fn assemble(spec: RobotSpec, urdf_text: &str, urdf_path: &Path) -> Result<RobotDescription, RobotError> {
+        let urdf = urdf_rs::read_from_string(urdf_text).map_err(|e| RobotError::Urdf {
+            path: urdf_path.to_path_buf(),
             message: e
                 .to_string()
                 .lines()
@@ -122,7 +141,7 @@ impl RobotDescription {
                 .to_string(),
         })?;
         let description = RobotDescription { spec, urdf };
-        description.check(&urdf_path)?;
+        description.check(urdf_path)?;
         Ok(description)
     }
 

@@ -24,8 +24,8 @@ pub struct VectorStep {
 
 enum Command {
     Reset,
-    /// Back to each environment's first episode, then a reset.
-    Restart,
+    /// Back to each environment's first episode of a seed's streams, then a reset.
+    Restart(u64),
     Step(Vec<Vec<f32>>),
 }
 
@@ -48,9 +48,12 @@ pub struct VectorEnv {
     num_envs: usize,
     /// To check every action before any environment moves.
     config: EnvConfig,
+    /// The seed of the environments' episode streams.
+    seed: u64,
 }
 
-fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
+/// The seed environment `env`'s `episode`-th episode (from 0) starts from, in a vector of `seed`.
+pub fn episode_seed(seed: u64, env: usize, episode: u64) -> u64 {
     let mut x = seed ^ (env as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ episode.wrapping_mul(0xBF58_476D_1CE4_E5B9);
     x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -72,7 +75,7 @@ impl Slot {
     }
 }
 
-fn serve(config: EnvConfig, episodes: Arc<[Episode]>, envs: std::ops::Range<usize>, seed: u64, commands: mpsc::Receiver<Command>, replies: mpsc::Sender<Reply>) {
+fn serve(config: EnvConfig, episodes: Arc<[Episode]>, envs: std::ops::Range<usize>, mut seed: u64, commands: mpsc::Receiver<Command>, replies: mpsc::Sender<Reply>) {
     let built: Result<Vec<Slot>, TaskError> =
         envs.map(|index| Ok(Slot { env: RearrangeEnv::with_episodes(config.clone(), episodes.clone())?, index, episodes: 0 })).collect();
     let mut slots = match built {
@@ -88,13 +91,16 @@ fn serve(config: EnvConfig, episodes: Arc<[Episode]>, envs: std::ops::Range<usiz
     for command in commands {
         let reply = match command {
             Command::Reset => slots.iter_mut().map(|s| s.reset(seed).map(|o| (o, None, None))).collect::<Result<Vec<_>, _>>(),
-            Command::Restart => slots
-                .iter_mut()
-                .map(|s| {
-                    s.episodes = 0;
-                    s.reset(seed).map(|o| (o, None, None))
-                })
-                .collect::<Result<Vec<_>, _>>(),
+            Command::Restart(new_seed) => {
+                seed = new_seed;
+                slots
+                    .iter_mut()
+                    .map(|s| {
+                        s.episodes = 0;
+                        s.reset(seed).map(|o| (o, None, None))
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            }
             Command::Step(actions) => slots
                 .iter_mut()
                 .zip(actions)
@@ -140,7 +146,7 @@ impl VectorEnv {
                 Ok(Worker { commands, replies, envs, handle: Some(handle) })
             })
             .collect::<Result<_, TaskError>>()?;
-        Ok(VectorEnv { workers, num_envs, config: config.clone() })
+        Ok(VectorEnv { workers, num_envs, config: config.clone(), seed })
     }
 
     pub fn num_envs(&self) -> usize {
@@ -168,7 +174,14 @@ impl VectorEnv {
     /// order, as a new vector of the same config and seed gives (held-out evaluations reuse one
     /// vector this way instead of building their environments again).
     pub fn restart(&mut self) -> Result<Vec<Observation>, TaskError> {
-        Ok(self.exchange(|_| Command::Restart)?.into_iter().map(|(o, _, _)| o).collect())
+        self.restart_with_seed(self.seed)
+    }
+
+    /// Starts every environment over from its first episode of `seed`'s streams: what a new
+    /// vector of the same config with seed `seed` gives (Gymnasium's `reset(seed=…)`).
+    pub fn restart_with_seed(&mut self, seed: u64) -> Result<Vec<Observation>, TaskError> {
+        self.seed = seed;
+        Ok(self.exchange(|_| Command::Restart(seed))?.into_iter().map(|(o, _, _)| o).collect())
     }
 
     /// Steps environment i with `actions[i]`; ended episodes reset themselves.
