@@ -59,7 +59,7 @@ fn run(sensors: Sensors, seed: u64) -> (f64, f64, f64) {
     let observation = config.observation.clone();
     let mut env = RearrangeEnv::new(config).unwrap();
     env.reset(Some(seed)).unwrap();
-    let mut renderer = if depth { Some(m3::mujoco::Renderer::new(&env.state().unwrap().scene.model).unwrap()) } else { None };
+    let mut renderer = if depth { Some(m3::mujoco::Renderer::for_depth(&env.state().unwrap().scene.model).unwrap()) } else { None };
     for t in 0..WARM_UP {
         env.step(&action(t)).unwrap();
     }

@@ -27,13 +27,15 @@ fn assert_all_near(depth: &DepthImage, expected: f32, tolerance: f32) {
 #[test]
 fn depth_is_metric_for_floor_and_box_top() {
     let (model, mut data) = depth_scene();
-    let mut renderer = Renderer::new(&model).unwrap();
-    let down = model.camera_id("down").unwrap();
-    let above_box = model.camera_id("above_box").unwrap();
-    let floor = renderer.depth(&mut data, down, 128, 128).unwrap();
-    assert_all_near(&floor, 1.0, 0.005);
-    let box_top = renderer.depth(&mut data, above_box, 128, 128).unwrap();
-    assert_all_near(&box_top, 0.8, 0.005);
+    // A full renderer and one made for depth (its floor one cell, not a grid).
+    for mut renderer in [Renderer::new(&model).unwrap(), Renderer::for_depth(&model).unwrap()] {
+        let down = model.camera_id("down").unwrap();
+        let above_box = model.camera_id("above_box").unwrap();
+        let floor = renderer.depth(&mut data, down, 128, 128).unwrap();
+        assert_all_near(&floor, 1.0, 0.005);
+        let box_top = renderer.depth(&mut data, above_box, 128, 128).unwrap();
+        assert_all_near(&box_top, 0.8, 0.005);
+    }
 }
 
 #[test]
@@ -192,4 +194,72 @@ fn an_unknown_gl_backend_is_a_one_line_error() {
         stderr,
         "error: offscreen rendering: MUJOCO_GL=glfw is not supported headless: use osmesa or egl\n"
     );
+}
+
+#[test]
+fn two_cameras_in_one_render_equal_two_single_renders_pixel_for_pixel() {
+    // The Fetch in an apartment, as a Pick episode starts: the head and arm cameras see the
+    // same geometry from two places.
+    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    env.reset(Some(3)).unwrap();
+    let state = env.state_mut().unwrap();
+    let model = state.scene.model.clone();
+    let (head, arm) = (model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap());
+    let side = 128;
+    let mut singles = Renderer::new(&model).unwrap();
+    let head_alone = singles.depth(&mut state.scene.data, head, side, side).unwrap().metres;
+    let arm_alone = singles.depth(&mut state.scene.data, arm, side, side).unwrap().metres;
+    assert_ne!(head_alone, arm_alone, "the two cameras see different things");
+    for mut renderer in [Renderer::new(&model).unwrap(), singles] {
+        let mut both = vec![0.0; 2 * side * side];
+        renderer.depth_views(&mut state.scene.data, &[head, arm], side, side, &mut both).unwrap();
+        assert!(both[..side * side] == head_alone[..], "the head view");
+        assert!(both[side * side..] == arm_alone[..], "the arm view");
+    }
+    let mut renderer = Renderer::new(&model).unwrap();
+    let text = renderer.depth_views(&mut state.scene.data, &[head, arm], side, side, &mut vec![0.0; side * side]).unwrap_err().to_string();
+    assert!(text.contains("2 views of 128×128 need 32768"), "{text}");
+}
+
+#[test]
+fn leaving_out_the_geoms_outside_a_cameras_frustum_changes_no_pixel() {
+    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    for seed in 0..4 {
+        env.reset(Some(seed)).unwrap();
+        let state = env.state_mut().unwrap();
+        let model = state.scene.model.clone();
+        let cameras = [model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap()];
+        let mut culled = Renderer::new(&model).unwrap();
+        let mut whole = Renderer::new(&model).unwrap();
+        whole.set_frustum_culling(false);
+        for side in [128, 64] {
+            let (mut a, mut b) = (vec![0.0; 2 * side * side], vec![0.0; 2 * side * side]);
+            culled.depth_views(&mut state.scene.data, &cameras, side, side, &mut a).unwrap();
+            whole.depth_views(&mut state.scene.data, &cameras, side, side, &mut b).unwrap();
+            assert!(a == b, "seed {seed}, {side}²: the same depth with every geom drawn");
+            assert!(a.iter().any(|&d| d < 5.0), "seed {seed}: the cameras see something near");
+        }
+    }
+}
+
+#[test]
+fn a_depth_renderer_draws_the_floor_coarse_and_the_same_depth_to_the_last_bits() {
+    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    env.reset(Some(1)).unwrap();
+    let state = env.state_mut().unwrap();
+    let model = state.scene.model.clone();
+    let cameras = [model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap()];
+    let side = 128;
+    let (mut coarse, mut full) = (vec![0.0; 2 * side * side], vec![0.0; 2 * side * side]);
+    let mut depth_renderer = Renderer::for_depth(&model).unwrap();
+    depth_renderer.depth_views(&mut state.scene.data, &cameras, side, side, &mut coarse).unwrap();
+    Renderer::new(&model).unwrap().depth_views(&mut state.scene.data, &cameras, side, side, &mut full).unwrap();
+    let worst = coarse.iter().zip(&full).map(|(a, b)| (a - b).abs() / b).fold(0.0f32, f32::max);
+    assert!(worst < 1e-4, "relative difference up to {worst}");
+    assert!(coarse.iter().zip(&full).filter(|(a, b)| a != b).count() < coarse.len() / 2);
+    let text = depth_renderer.rgb(&mut state.scene.data, cameras[0], 32, 32).unwrap_err().to_string();
+    assert!(text.contains("a renderer made for depth draws no RGB"), "{text}");
 }

@@ -133,7 +133,7 @@ fn run_in_episode(episode: &Episode, method: &Method, seed: u64, watch: &mut Wat
     let state = EnvState::new(episode, apartment, base, target0, Vector3::from(first.start), &first.start_receptacle)?;
     let mut run = EpisodeRun {
         progress: Progress::new(episode, &state.apartment)?,
-        renderer: if method.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None },
+        renderer: if method.needs_renderer() { Some(Renderer::for_depth(&state.scene.model)?) } else { None },
         state,
         limit: task_step_limit(episode.task),
         steps: 0,

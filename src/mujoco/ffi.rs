@@ -43,11 +43,7 @@ unsafe extern "C" {
         cam: *mut mjvCamera,
         scn: *mut mjvScene,
     ) -> c_int;
-    pub fn m3_render(
-        viewport: mjrRect,
-        scn: *mut mjvScene,
-        con: *const mjrContext,
-        rgb: *mut c_uchar,
-        depth: *mut f32,
-    ) -> c_int;
+    pub fn m3_update_camera(m: *const mjModel, d: *mut mjData, cam: *mut mjvCamera, scn: *mut mjvScene) -> c_int;
+    pub fn m3_draw(viewport: mjrRect, scn: *mut mjvScene, con: *const mjrContext) -> c_int;
+    pub fn m3_read_pixels(rgb: *mut c_uchar, depth: *mut f32, viewport: mjrRect, con: *const mjrContext) -> c_int;
 }

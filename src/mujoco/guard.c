@@ -119,8 +119,17 @@ int m3_update_scene(const mjModel* m, mjData* d, const mjvOption* opt, mjvCamera
   GUARDED(mjv_updateScene(m, d, opt, NULL, cam, mjCAT_ALL, scn))
 }
 
-int m3_render(mjrRect viewport, mjvScene* scn, const mjrContext* con, unsigned char* rgb,
-              float* depth) {
+int m3_update_camera(const mjModel* m, mjData* d, mjvCamera* cam, mjvScene* scn) {
+  GUARDED(mjv_updateCamera(m, d, cam, scn))
+}
+
+// Draws and waits for the drawing to finish (glFinish), so that the read-back after it is only
+// the copy: the two can be timed apart.
+int m3_draw(mjrRect viewport, mjvScene* scn, const mjrContext* con) {
   GUARDED(mjr_setBuffer(mjFB_OFFSCREEN, (mjrContext*)con); mjr_render(viewport, scn, con);
-          mjr_readPixels(rgb, depth, viewport, con))
+          mjr_finish())
+}
+
+int m3_read_pixels(unsigned char* rgb, float* depth, mjrRect viewport, const mjrContext* con) {
+  GUARDED(mjr_readPixels(rgb, depth, viewport, con))
 }

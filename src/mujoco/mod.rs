@@ -16,7 +16,7 @@ pub use data::{Contact, Data};
 pub use error::{MujocoError, PhysicsWarning, WarningKind, Warnings};
 pub use gl::GlBackend;
 pub use model::{GeomShape, Model, ObjKind};
-pub use render::{DepthImage, Renderer, RgbImage};
+pub use render::{DepthImage, DepthTimes, Renderer, RgbImage};
 
 /// The version of the MuJoCo library loaded at run time, e.g. 222 for 2.2.2.
 pub fn version() -> i32 {

@@ -416,7 +416,7 @@ impl RearrangeEnv {
         }
         state.force.restart();
         state.steps = 0;
-        self.renderer = if self.config.observation.needs_renderer() { Some(Renderer::new(&state.scene.model)?) } else { None };
+        self.renderer = if self.config.observation.needs_renderer() { Some(Renderer::for_depth(&state.scene.model)?) } else { None };
         self.before = Distances::of(&state);
         let observation = self.config.observation.observe(&mut state, self.renderer.as_mut())?;
         self.state = Some(state);

@@ -144,13 +144,16 @@ impl ObservationConfig {
             }
         }
         if let Some(renderer) = renderer {
+            // Every camera in one render: one scene update for all of them.
             let side = self.depth_size;
-            for &sensor in &self.sensors {
-                let Some(camera) = sensor.camera() else { continue };
-                let id = state.scene.model.camera_id(camera)?;
-                let mut image = renderer.depth(&mut state.scene.data, id, side, side)?.metres;
-                image.iter_mut().for_each(|d| *d = d.clamp(0.0, MAX_DEPTH) / MAX_DEPTH);
-                observation.depth.push((sensor.name(), side, image));
+            let cameras: Vec<Sensor> = self.sensors.iter().copied().filter(|s| s.camera().is_some()).collect();
+            let ids = cameras.iter().map(|s| state.scene.model.camera_id(s.camera().expect("filtered"))).collect::<Result<Vec<_>, _>>()?;
+            let mut metres = vec![0.0; ids.len() * side * side];
+            if !ids.is_empty() {
+                renderer.depth_views(&mut state.scene.data, &ids, side, side, &mut metres)?;
+            }
+            for (sensor, image) in cameras.iter().zip(metres.chunks_exact(side * side)) {
+                observation.depth.push((sensor.name(), side, image.iter().map(|d| d.clamp(0.0, MAX_DEPTH) / MAX_DEPTH).collect()));
             }
         }
         Ok(observation)
