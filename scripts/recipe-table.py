@@ -22,7 +22,10 @@ def number(text):
 
 
 def row(run):
+    """The run's row, or None before its first update."""
     log = list(csv.DictReader(open(run / "log.csv")))
+    if not log:
+        return None
     summary = json.load(open(run / "summary.json")) if (run / "summary.json").exists() else None
     final = summary["final_evaluation"] if summary and summary.get("final_evaluation") else None
     evals = [(int(number(r["env_steps"])), number(r["eval_success_rate"])) for r in log if number(r.get("eval_success_rate")) is not None]
@@ -50,8 +53,8 @@ def main():
     runs.sort(key=lambda r: (r.parts[-2], r.parts[-3], r.parts[-1]))
     print("| skill | arm | seed | steps | final held-out success (100) | periodic held-out success, % (32 each) | training success, last 20 updates | entropy, last 20 | how the last 50 updates' other episodes ended, % |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for run in runs:
-        print(row(run))
+    for line in filter(None, map(row, runs)):
+        print(line)
 
 
 if __name__ == "__main__":
