@@ -196,16 +196,25 @@ fn an_unknown_gl_backend_is_a_one_line_error() {
     );
 }
 
+/// A Pick environment: the Fetch in an apartment, whose head and arm cameras see the same
+/// geometry from two places.
+fn pick_env() -> m3::task::RearrangeEnv {
+    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
+    m3::task::RearrangeEnv::new(config).unwrap()
+}
+
+/// The Fetch's head and arm depth cameras in `model`.
+fn fetch_cameras(model: &Model) -> [usize; 2] {
+    [model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap()]
+}
+
 #[test]
 fn two_cameras_in_one_render_equal_two_single_renders_pixel_for_pixel() {
-    // The Fetch in an apartment, as a Pick episode starts: the head and arm cameras see the
-    // same geometry from two places.
-    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
-    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    let mut env = pick_env();
     env.reset(Some(3)).unwrap();
     let state = env.state_mut().unwrap();
     let model = state.scene.model.clone();
-    let (head, arm) = (model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap());
+    let [head, arm] = fetch_cameras(&model);
     let side = 128;
     let mut singles = Renderer::new(&model).unwrap();
     let head_alone = singles.depth(&mut state.scene.data, head, side, side).unwrap().metres;
@@ -224,13 +233,12 @@ fn two_cameras_in_one_render_equal_two_single_renders_pixel_for_pixel() {
 
 #[test]
 fn leaving_out_the_geoms_outside_a_cameras_frustum_changes_no_pixel() {
-    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
-    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    let mut env = pick_env();
     for seed in 0..4 {
         env.reset(Some(seed)).unwrap();
         let state = env.state_mut().unwrap();
         let model = state.scene.model.clone();
-        let cameras = [model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap()];
+        let cameras = fetch_cameras(&model);
         let mut culled = Renderer::new(&model).unwrap();
         let mut whole = Renderer::new(&model).unwrap();
         whole.set_frustum_culling(false);
@@ -246,12 +254,11 @@ fn leaving_out_the_geoms_outside_a_cameras_frustum_changes_no_pixel() {
 
 #[test]
 fn a_depth_renderer_draws_the_floor_coarse_and_the_same_depth_to_the_last_bits() {
-    let config = m3::task::EnvConfig::from_file(std::path::Path::new("configs/skills/pick_mobile.toml")).unwrap();
-    let mut env = m3::task::RearrangeEnv::new(config).unwrap();
+    let mut env = pick_env();
     env.reset(Some(1)).unwrap();
     let state = env.state_mut().unwrap();
     let model = state.scene.model.clone();
-    let cameras = [model.camera_id("head_depth").unwrap(), model.camera_id("arm_depth").unwrap()];
+    let cameras = fetch_cameras(&model);
     let side = 128;
     let (mut coarse, mut full) = (vec![0.0; 2 * side * side], vec![0.0; 2 * side * side]);
     let mut depth_renderer = Renderer::for_depth(&model).unwrap();

@@ -209,11 +209,6 @@ impl Env {
         Ok(describe_actions(self.open()?.action_space()))
     }
 
-    /// The episode file the starts are drawn from.
-    fn episodes(&mut self) -> PyResult<PathBuf> {
-        Ok(self.open()?.config().episodes.clone())
-    }
-
     #[pyo3(signature = (seed=None))]
     fn reset<'py>(&mut self, py: Python<'py>, seed: Option<u64>) -> PyResult<Bound<'py, PyDict>> {
         let observation = self.open()?.reset(seed).map_err(task_error)?;
